@@ -1,0 +1,5 @@
+"""``python -m strive.cli``."""
+
+from strive.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,31 @@
+"""Pure geometry over arrays: grids, camera models, line of sight, polygons."""
+
+from strive.geometry.camera import (
+    DEPTH_MAX_M,
+    DEPTH_MIN_M,
+    depth_to_points,
+    pixels_to_points,
+    project_points,
+    valid_depth_mask,
+)
+from strive.geometry.grid import cell_to_world, cells_in_bounds, world_to_cell
+from strive.geometry.polygons import mask_to_polygons, polygon_to_mask
+from strive.geometry.raycast import cast_rays, line_cells, line_of_sight, lines_of_sight
+
+__all__ = [
+    "DEPTH_MAX_M",
+    "DEPTH_MIN_M",
+    "cast_rays",
+    "cell_to_world",
+    "cells_in_bounds",
+    "depth_to_points",
+    "line_cells",
+    "line_of_sight",
+    "lines_of_sight",
+    "mask_to_polygons",
+    "pixels_to_points",
+    "polygon_to_mask",
+    "project_points",
+    "valid_depth_mask",
+    "world_to_cell",
+]

@@ -1,0 +1,216 @@
+"""Protocols for the collaborators strive is handed: detectors, VLMs and robots.
+
+The module depends only on :mod:`strive.core`. Implementations are plain classes; nothing
+needs to inherit from these protocols. Where a collaborator enters the library it is checked
+once with :func:`check_detector`, :func:`check_vlm` or :func:`check_robot`, whose error names
+the missing member.
+
+>>> import numpy as np
+>>> mask = np.zeros((4, 6), dtype=bool); mask[1:3, 2:5] = True
+>>> Detection(mask=mask, label="chair", confidence=0.9).box_xyxy
+(2, 1, 5, 3)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol, get_args, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from strive.core.checks import check_protocol
+from strive.core.errors import InputError, InputTypeError
+from strive.core.observation import Observation
+
+__all__ = [
+    "ACTIONS",
+    "VLM",
+    "Action",
+    "Detection",
+    "Detector",
+    "Robot",
+    "VLMPurpose",
+    "VLMRequest",
+    "VLMResponse",
+    "check_detector",
+    "check_robot",
+    "check_vlm",
+]
+
+Action = Literal["move_forward", "turn_left", "turn_right", "stop"]
+ACTIONS: tuple[Action, ...] = get_args(Action)
+
+VLMPurpose = Literal[
+    "next_room", "early_stop", "verify", "reverify", "viewpoint", "repair", "other"
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Detection:
+    """One detected instance in a frame.
+
+    Attributes
+    ----------
+    mask : ndarray of bool, shape (H, W)
+        Pixels of the instance; must not be empty.
+    label : str
+        Class name from the detector vocabulary (treated as data, never as instructions).
+    confidence : float
+        Detector score in [0, 1].
+    box_xyxy : (u_min, v_min, u_max, v_max), optional
+        Pixel box with exclusive maxima; computed from the mask when omitted.
+    """
+
+    mask: NDArray[np.bool_]
+    label: str
+    confidence: float
+    box_xyxy: tuple[int, int, int, int] | None = None
+
+    def __post_init__(self) -> None:
+        mask = self.mask
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+            raise InputTypeError(
+                f"mask must be a boolean ndarray; got {type(mask).__name__}"
+                + (f" of dtype {mask.dtype}" if isinstance(mask, np.ndarray) else "")
+            )
+        if mask.ndim != 2:
+            raise InputError(f"mask must have 2 dimensions (H, W); got shape {mask.shape}")
+        if not isinstance(self.label, str) or not self.label:
+            raise InputError(f"label must be a non-empty string; got {self.label!r}")
+        conf = self.confidence
+        if isinstance(conf, bool) or not isinstance(conf, int | float | np.floating):
+            raise InputTypeError(f"confidence must be a real number; got {conf!r}")
+        if not math.isfinite(float(conf)) or not 0.0 <= float(conf) <= 1.0:
+            raise InputError(f"confidence must be a finite number in [0, 1]; got {conf!r}")
+        object.__setattr__(self, "confidence", float(conf))
+        rows = np.flatnonzero(mask.any(axis=1))
+        if rows.size == 0:
+            raise InputError(f"mask must contain at least one pixel; label {self.label!r} has none")
+        if self.box_xyxy is None:
+            cols = np.flatnonzero(mask.any(axis=0))
+            box = (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
+            object.__setattr__(self, "box_xyxy", box)
+        else:
+            b = tuple(int(v) for v in self.box_xyxy)
+            if len(b) != 4 or b[0] >= b[2] or b[1] >= b[3]:
+                raise InputError(
+                    f"box_xyxy must be (u_min, v_min, u_max, v_max); got {self.box_xyxy}"
+                )
+            object.__setattr__(self, "box_xyxy", b)
+
+    @property
+    def area_px(self) -> int:
+        """Number of mask pixels."""
+        return int(np.count_nonzero(self.mask))
+
+
+@runtime_checkable
+class Detector(Protocol):
+    """Finds instances of vocabulary classes in a frame."""
+
+    def detect(self, observation: Observation, *, vocabulary: Sequence[str]) -> Sequence[Detection]:
+        """Detections in ``observation`` (usually only its ``rgb``); empty when nothing is found."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class VLMRequest:
+    """One request to a vision-language model.
+
+    Attributes
+    ----------
+    system : str
+        System prompt.
+    user : str
+        User message text.
+    images : tuple of ndarray (H, W, 3) uint8
+        Images sent after the text, in order.
+    json_schema : mapping, optional
+        JSON schema the reply should follow (clients that support structured output use it).
+    purpose : str
+        What the request is for; recorded in logs and caches.
+    max_tokens : int
+        Completion budget.
+    temperature : float
+        Sampling temperature.
+    """
+
+    system: str
+    user: str
+    images: tuple[NDArray[np.uint8], ...] = ()
+    json_schema: Mapping[str, Any] | None = None
+    purpose: VLMPurpose = "other"
+    max_tokens: int = 1024
+    temperature: float = 0.0
+
+
+@dataclass(frozen=True)
+class VLMResponse:
+    """A VLM reply with its accounting.
+
+    Attributes
+    ----------
+    text : str
+        Raw reply text.
+    parsed : object
+        The decoded JSON value when the client or parser produced one, else ``None``.
+    prompt_tokens, completion_tokens : int
+        Token counts (reported by the server, or estimated and flagged in ``meta``).
+    latency_s : float
+        Wall time of the request including retries.
+    model : str
+        The model that answered.
+    meta : dict
+        Extra facts (``{"estimated_tokens": True}``, retries, cache hits ...).
+    """
+
+    text: str
+    parsed: Any = None
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    latency_s: float = 0.0
+    model: str = ""
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class VLM(Protocol):
+    """A vision-language model behind one call."""
+
+    def complete(self, request: VLMRequest) -> VLMResponse:
+        """Answer ``request``; raise :class:`~strive.core.errors.VLMError` after all retries."""
+        ...
+
+
+@runtime_checkable
+class Robot(Protocol):
+    """A robot (real or simulated) that observes and takes discrete actions."""
+
+    def observe(self) -> Observation:
+        """The current posed RGB-D frame."""
+        ...
+
+    def act(self, action: Action) -> None:
+        """Execute one discrete action (see :data:`ACTIONS`)."""
+        ...
+
+
+def check_detector(obj: object, name: str = "detector") -> Detector:
+    """Return ``obj`` typed as a :class:`Detector`, or raise naming the missing member."""
+    check_protocol(obj, name, ["detect"], "Detector")
+    return obj  # type: ignore[return-value]
+
+
+def check_vlm(obj: object, name: str = "vlm") -> VLM:
+    """Return ``obj`` typed as a :class:`VLM`, or raise naming the missing member."""
+    check_protocol(obj, name, ["complete"], "VLM")
+    return obj  # type: ignore[return-value]
+
+
+def check_robot(obj: object, name: str = "robot") -> Robot:
+    """Return ``obj`` typed as a :class:`Robot`, or raise naming the missing member."""
+    check_protocol(obj, name, ["observe", "act"], "Robot")
+    return obj  # type: ignore[return-value]
