@@ -1,0 +1,3 @@
+"""Built-in 2.5-D simulator over ProcTHOR and procedural houses."""
+
+__all__: list[str] = []
