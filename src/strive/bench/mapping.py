@@ -1,0 +1,92 @@
+"""``strive bench mapping``: integrate one 640×480 depth frame into the 2.5-D map.
+
+The frame is an analytic room (floor, three walls and a box, camera 0.88 m above the floor)
+so the benchmark needs neither the simulator nor data files. The reference is plain numpy
+back-projection of the same frame (:func:`strive.geometry.depth_to_points`), measured in the
+same run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from strive.bench._timing import measure, with_reference
+from strive.core import CameraIntrinsics, Observation, Pose3D
+from strive.geometry import depth_to_points
+from strive.mapping import OccupancyMap
+
+__all__ = ["analytic_room_depth", "run"]
+
+
+def analytic_room_depth(
+    intrinsics: CameraIntrinsics,
+    *,
+    wall_ahead_m: float = 4.0,
+    half_width_m: float = 2.5,
+    camera_height_m: float = 0.88,
+) -> NDArray[np.float32]:
+    """Depth of a level camera looking along +x in a corridor-like room with a box.
+
+    Walls at ``x = wall_ahead_m`` and ``y = ±half_width_m``, floor at ``z = 0`` and a 0.5 m
+    cube whose front face is 2 m ahead, slightly left. Depth beyond 5 m is NaN.
+    """
+    k = intrinsics
+    u = (np.arange(k.width) - k.cx) / k.fx
+    v = (np.arange(k.height) - k.cy) / k.fy
+    uu, vv = np.meshgrid(u, v)
+    # optical ray (u, v, 1) -> world direction (1, -u, -v) for a level camera facing +x
+    with np.errstate(divide="ignore"):
+        t_wall = np.full(uu.shape, wall_ahead_m)
+        t_side = np.where(np.abs(uu) > 1e-9, half_width_m / np.abs(uu), np.inf)
+        t_floor = np.where(vv > 1e-9, camera_height_m / vv, np.inf)
+    t = np.minimum(np.minimum(t_wall, t_side), t_floor)
+    # box: x in [2.0, 2.5], y in [0.2, 0.7], z in [0, 0.5]; its front face x = 2.0
+    t_box = np.full(uu.shape, 2.0)
+    y_hit = -uu * t_box
+    z_hit = camera_height_m - vv * t_box
+    box = (y_hit >= 0.2) & (y_hit <= 0.7) & (z_hit >= 0.0) & (z_hit <= 0.5)
+    t = np.where(box & (t_box < t), t_box, t)
+    depth = t.astype(np.float32)
+    depth[depth > 5.0] = np.nan
+    return depth
+
+
+def run(*, quick: bool = False) -> dict[str, Any]:
+    """Median/p95 ms of :meth:`OccupancyMap.integrate` on one frame, with the reference."""
+    cam = CameraIntrinsics.from_hfov(width=640, height=480, hfov_rad=math.radians(79.0))
+    depth = analytic_room_depth(cam)
+    repeat = 5 if quick else 60
+    frames = [
+        Observation(
+            rgb=np.zeros((480, 640, 3), np.uint8),
+            depth=depth,
+            camera2world=Pose3D.camera_from_base(0.25 * (i % 8), 0.0, 0.05 * i),
+            intrinsics=cam,
+        )
+        for i in range(16)
+    ]
+    m = OccupancyMap()
+    counter = {"i": 0}
+
+    def step() -> None:
+        m.integrate(frames[counter["i"] % len(frames)])
+        counter["i"] += 1
+
+    entry = measure(step, repeat=repeat, warmup=3)
+    pose = frames[0].camera2world
+    ref = measure(lambda: depth_to_points(depth, cam, pose), repeat=repeat, warmup=3)
+    out = with_reference(entry, ref)
+    out.update(
+        {
+            "frame": "640x480",
+            "valid_pixels": int(np.isfinite(depth).sum()),
+            "map_shape": list(m.spec.shape),
+            "resolution_m": m.spec.resolution_m,
+            "reference": "numpy back-projection of the same frame (strive.geometry.depth_to_points)",
+        }
+    )
+    return out
