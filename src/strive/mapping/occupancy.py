@@ -280,8 +280,8 @@ class OccupancyMap:
         t = pose.position
         # world point = z * (R @ ray) + t; the optical ray has z = 1
         rx, ry = rays[0], rays[1]
-        pz_all = (rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2]) * d + np.float32(t[2])
         with np.errstate(invalid="ignore"):
+            pz_all = (rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2]) * d + np.float32(t[2])
             valid &= pz_all >= cfg.floor_min_z_m
         idx = np.flatnonzero(valid)
         zc = d[idx]
