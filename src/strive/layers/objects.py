@@ -1,0 +1,873 @@
+"""The object layer: 3-D instances from detections, fused over frames into object nodes.
+
+Each detection's mask is back-projected with the frame's depth and pose
+(:func:`instance_points`), the points are voxel-downsampled and only the main cluster is
+kept (mask edges bleed onto the background). :class:`ObjectLayer` then merges every instance
+into an existing node when the share of its points within ``merge_radius_m`` of that node
+reaches ``merge_overlap`` (DESIGN.md §4), and otherwise creates a node. Labels are decided by
+vote with weight ``confidence² × points``. Nodes that grow into one another after later views
+are merged too. :func:`object_viewpoint_edges` links objects to the viewpoints that see them.
+
+>>> import math
+>>> from strive.core import CameraIntrinsics, Observation, Pose3D
+>>> from strive.protocols import Detection
+>>> cam = CameraIntrinsics.from_hfov(width=64, height=48, hfov_rad=math.radians(79.0))
+>>> depth = np.full((48, 64), 4.0, dtype=np.float32)
+>>> depth[16:32, 24:40] = 2.0                       # a box 2 m ahead, the wall at 4 m
+>>> obs = Observation(rgb=np.zeros((48, 64, 3), np.uint8), depth=depth,
+...                   camera2world=Pose3D.camera_from_base(0.0, 0.0, 0.0), intrinsics=cam)
+>>> mask = np.zeros((48, 64), dtype=bool); mask[15:33, 23:41] = True   # bleeds one pixel
+>>> layer = ObjectLayer()
+>>> update = layer.integrate(obs, [Detection(mask=mask, label="box", confidence=0.9)])
+>>> update.created, update.assignments
+((0,), (0,))
+>>> node = layer.node(0)
+>>> node.label, round(node.position[0], 2)
+('box', 2.0)
+>>> layer.integrate(obs, [Detection(mask=mask, label="box", confidence=0.8)]).updated
+(0,)
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pydantic import Field, model_validator
+
+from strive.core._model import FrozenModel
+from strive.core.checks import check_array, check_option, check_positive
+from strive.core.errors import InputError, InputTypeError
+from strive.core.grid import GridSpec
+from strive.core.nodes import ObjectNode, ObjectViewpointEdge, ViewpointNode
+from strive.core.observation import Observation
+from strive.geometry.grid import cells_in_bounds, world_to_cell
+from strive.geometry.raycast import lines_of_sight
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
+
+__all__ = [
+    "EdgeFallback",
+    "ObjectConfig",
+    "ObjectLayer",
+    "ObjectUpdate",
+    "instance_points",
+    "object_viewpoint_edges",
+    "voxel_downsample",
+]
+
+logger = logging.getLogger(__name__)
+
+EdgeFallback = Literal["closest_visible_or_closest", "closest_visible", "none"]
+_FALLBACKS: tuple[EdgeFallback, ...] = ("closest_visible_or_closest", "closest_visible", "none")
+
+
+class ObjectConfig(FrozenModel):
+    """Parameters of the object layer (defaults: DESIGN.md §4 and the authors' code).
+
+    Attributes
+    ----------
+    voxel_m : float
+        Voxel size of the downsampled instance and node clouds, metres.
+    max_points_per_object : int
+        Cap on the points a node keeps. When a merge exceeds it the node's cloud is
+        re-voxelised at 2×, 4×, … ``voxel_m`` until it fits, so memory per node is bounded
+        over arbitrarily long episodes (2000 points × 24 bytes ≈ 48 kB per node).
+    merge_radius_m : float
+        A point "overlaps" a node when a node point lies within this distance.
+    merge_overlap : float
+        An instance joins the node with the largest overlap share when that share is at
+        least this value; otherwise it becomes a new node. The same rule merges two nodes
+        (share of the smaller node's points near the larger one).
+    cluster : {"depth_gap", "grid"}
+        How the main cluster is found. ``"depth_gap"`` (default, fast): sort the points by
+        camera depth, split wherever consecutive depths differ by more than
+        ``cluster_gap_m`` and keep the segment with the most points — mask pixels that bleed
+        onto the background or a nearer occluder are a depth jump away. ``"grid"``: 3-D
+        connected components (see ``cluster_cell_m``), which also splits lateral clusters.
+    cluster_gap_m : float
+        Depth gap that separates clusters for ``cluster="depth_gap"``, metres.
+    cluster_cell_m : float
+        For ``cluster="grid"``: cell size of the main-cluster step: points fall into cells of this size, 26-connected
+        occupied cells form clusters and only the cluster holding the most points is kept.
+        Gaps narrower than one cell always join; gaps of two cells or more always split.
+    depth_min_m, depth_max_m : float
+        Valid depth range; other mask pixels are dropped.
+    erode_px : int
+        Erode each mask by this many pixels before back-projection (0 disables); a mask that
+        would vanish is used uneroded.
+    max_pixels_per_detection : int
+        Masks with more pixels are sampled on a regular pixel grid (every ``s``-th row and
+        column, ``s`` the smallest stride that fits); at 0.05 m voxels this loses nothing.
+    min_points : int
+        Instances with fewer voxels after clustering are skipped (counted in
+        :attr:`ObjectUpdate.skipped_few_points`).
+    remerge : bool
+        After each frame, merge nodes touched in the frame with nodes they now overlap.
+    """
+
+    voxel_m: float = Field(default=0.05, gt=0)
+    max_points_per_object: int = Field(default=2000, ge=8)
+    merge_radius_m: float = Field(default=0.1, gt=0)
+    merge_overlap: float = Field(default=0.25, gt=0, le=1)
+    cluster: Literal["depth_gap", "grid"] = "depth_gap"
+    cluster_gap_m: float = Field(default=0.15, gt=0)
+    cluster_cell_m: float = Field(default=0.1, gt=0)
+    depth_min_m: float = Field(default=0.5, gt=0)
+    depth_max_m: float = Field(default=5.0, gt=0)
+    erode_px: int = Field(default=1, ge=0)
+    max_pixels_per_detection: int = Field(default=2000, ge=16)
+    min_points: int = Field(default=3, ge=1)
+    remerge: bool = True
+
+    @model_validator(mode="after")
+    def _depth_range(self) -> ObjectConfig:
+        if self.depth_max_m <= self.depth_min_m:
+            raise ValueError(
+                f"depth_max_m must exceed depth_min_m; got {self.depth_max_m} <= {self.depth_min_m}"
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class ObjectUpdate:
+    """What one :meth:`ObjectLayer.integrate` call changed.
+
+    Attributes
+    ----------
+    created : tuple of int
+        Ids of nodes created in this frame (a node created and then merged away in the same
+        frame is listed in ``merged`` only as the absorbed id).
+    updated : tuple of int
+        Ids of existing nodes that received points in this frame.
+    merged : tuple of (int, int)
+        ``(kept, absorbed)`` pairs: node ``absorbed`` was fused into ``kept`` and no longer
+        exists (:meth:`ObjectLayer.resolve` maps old ids to their survivor).
+    skipped_no_depth : int
+        Detections without any valid depth pixel.
+    skipped_few_points : int
+        Detections whose main cluster had fewer than ``min_points`` voxels.
+    assignments : tuple of (int or None)
+        Per detection, the id of the node it ended in after all merges of this frame, or
+        ``None`` when it was skipped.
+    """
+
+    created: tuple[int, ...] = ()
+    updated: tuple[int, ...] = ()
+    merged: tuple[tuple[int, int], ...] = ()
+    skipped_no_depth: int = 0
+    skipped_few_points: int = 0
+    assignments: tuple[int | None, ...] = ()
+
+
+# ---------------------------------------------------------------------------------------------
+# pure functions
+
+
+def voxel_downsample(
+    points: ArrayLike, *, voxel_m: float, weights: ArrayLike | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Replace the points of each occupied voxel by their centroid.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Points in metres.
+    voxel_m : float
+        Voxel edge length in metres (voxels are aligned to the world origin).
+    weights : array_like, shape (N,), optional
+        Per-point weights; default 1.
+
+    Returns
+    -------
+    centroids : ndarray of float64, shape (M, 3)
+        Weighted centroid per occupied voxel, ordered by voxel key.
+    counts : ndarray of float64, shape (M,)
+        Summed weight per voxel.
+
+    Examples
+    --------
+    >>> c, n = voxel_downsample([[0.01, 0.0, 0.0], [0.03, 0.0, 0.0], [0.5, 0.0, 0.0]],
+    ...                         voxel_m=0.05)
+    >>> c.round(2).tolist(), n.tolist()
+    ([[0.02, 0.0, 0.0], [0.5, 0.0, 0.0]], [2.0, 1.0])
+    """
+    p = check_array(points, "points", ndim=2, dtype=np.float64)
+    if p.shape[1] != 3:
+        raise InputError(f"points must have shape (N, 3); got shape {p.shape}")
+    v = check_positive(voxel_m, "voxel_m")
+    w = (
+        np.ones(p.shape[0])
+        if weights is None
+        else check_array(weights, "weights", shape=(p.shape[0],), dtype=np.float64)
+    )
+    return _voxel_downsample(p, v, w)
+
+
+def _voxel_keys(p: NDArray[np.float64], voxel: float) -> NDArray[np.int64]:
+    q = np.floor(p / voxel).astype(np.int64)
+    # 21 bits per axis: +-1e6 voxels (50 km at 5 cm) — far beyond any house.
+    q += 1 << 20
+    keys: NDArray[np.int64] = (q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2]
+    return keys
+
+
+def _voxel_downsample(
+    p: NDArray[np.float64], voxel: float, w: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    if p.shape[0] == 0:
+        return np.empty((0, 3)), np.empty(0)
+    keys = _voxel_keys(p, voxel)
+    _, inv = np.unique(keys, return_inverse=True)
+    inv = inv.ravel()
+    m = int(inv.max()) + 1
+    counts = np.bincount(inv, weights=w, minlength=m)
+    out = np.empty((m, 3))
+    for k in range(3):
+        out[:, k] = np.bincount(inv, weights=p[:, k] * w, minlength=m)
+    safe = np.where(counts > 0, counts, 1.0)
+    out /= safe[:, None]
+    return out, counts.astype(np.float64, copy=False)
+
+
+def _main_cluster_mask(points: NDArray[np.float64], cell_m: float) -> NDArray[np.bool_]:
+    """Which points belong to the largest 26-connected component of occupied ``cell_m`` cells."""
+    n = points.shape[0]
+    if n <= 1:
+        return np.ones(n, dtype=bool)
+    cells = np.floor(points / cell_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    shape = cells.max(axis=0) + 1
+    if int(np.prod(shape)) > 4_000_000:
+        # An absurdly spread instance (a mask over the whole frame): cluster at a coarser cell
+        # rather than allocating a huge grid.
+        return _main_cluster_mask(points, 2.0 * cell_m)
+    from scipy import ndimage
+
+    grid = np.zeros(tuple(int(s) for s in shape), dtype=bool)
+    grid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    lab, n_comp = ndimage.label(grid, structure=_CUBE)
+    if n_comp <= 1:
+        return np.ones(n, dtype=bool)
+    per_point = lab[cells[:, 0], cells[:, 1], cells[:, 2]]
+    weight = np.bincount(per_point, minlength=n_comp + 1)
+    weight[0] = 0
+    keep: NDArray[np.bool_] = per_point == int(np.argmax(weight))
+    return keep
+
+
+_CUBE = np.ones((3, 3, 3), dtype=bool)
+
+
+def _depth_gap_mask(z: NDArray[np.float64], gap_m: float) -> NDArray[np.bool_]:
+    """Which depths belong to the most populated run of sorted depths without a gap > ``gap_m``."""
+    if z.shape[0] <= 1:
+        return np.ones(z.shape[0], dtype=bool)
+    order = np.argsort(z, kind="stable")
+    seg = np.concatenate([[0], np.cumsum(np.diff(z[order]) > gap_m)])
+    if seg[-1] == 0:
+        return np.ones(z.shape[0], dtype=bool)
+    best = int(np.argmax(np.bincount(seg)))
+    keep = np.zeros(z.shape[0], dtype=bool)
+    keep[order[seg == best]] = True
+    return keep
+
+
+def _validate_detection(
+    det: Any, name: str, frame_shape: tuple[int, int]
+) -> tuple[NDArray[np.bool_], str, float]:
+    """Check a detection-like object against the frame; return ``(mask, label, confidence)``."""
+    for attr in ("mask", "label", "confidence"):
+        if not hasattr(det, attr):
+            raise InputTypeError(
+                f"{name} must be a Detection (mask, label, confidence); missing {attr!r} on "
+                f"{type(det).__name__}"
+            )
+    mask = det.mask
+    if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+        raise InputTypeError(
+            f"{name}.mask must be a boolean ndarray; got {type(mask).__name__}"
+            + (f" of dtype {mask.dtype}" if isinstance(mask, np.ndarray) else "")
+        )
+    if mask.shape != frame_shape:
+        raise InputError(
+            f"{name}.mask must have shape {frame_shape} to match the observation; got {mask.shape}"
+        )
+    label = det.label
+    if not isinstance(label, str) or not label:
+        raise InputError(f"{name}.label must be a non-empty string; got {label!r}")
+    conf = det.confidence
+    if isinstance(conf, bool) or not isinstance(conf, int | float | np.integer | np.floating):
+        raise InputTypeError(f"{name}.confidence must be a real number; got {conf!r}")
+    c = float(conf)
+    if not math.isfinite(c) or not 0.0 <= c <= 1.0:
+        raise InputError(f"{name}.confidence must be a finite number in [0, 1]; got {conf!r}")
+    return mask, label, c
+
+
+def _instance_points(
+    obs: Observation, mask: NDArray[np.bool_], name: str, cfg: ObjectConfig
+) -> tuple[NDArray[np.float64], bool]:
+    """Main-cluster voxel centroids of one mask; ``(points, had_valid_depth)``."""
+    row_any = mask.any(axis=1)
+    rows = np.flatnonzero(row_any)
+    if rows.size == 0:
+        raise InputError(f"{name}.mask must contain at least one pixel; got an empty mask")
+    r0, r1 = int(rows[0]), int(rows[-1]) + 1
+    cols = np.flatnonzero(mask[r0:r1].any(axis=0))
+    c0, c1 = int(cols[0]), int(cols[-1]) + 1
+    sub = mask[r0:r1, c0:c1]
+    if cfg.erode_px > 0 and min(sub.shape) > 2 * cfg.erode_px:
+        import cv2
+
+        k = 2 * cfg.erode_px + 1
+        eroded = cv2.erode(sub.view(np.uint8), np.ones((k, k), np.uint8)).view(np.bool_)
+        if eroded.any():
+            sub = eroded
+    n_px = int(np.count_nonzero(sub))
+    stride = max(1, math.ceil(math.sqrt(n_px / cfg.max_pixels_per_detection)))
+    sub_s = sub[::stride, ::stride]
+    dep = obs.depth[r0:r1:stride, c0:c1:stride]
+    with np.errstate(invalid="ignore"):
+        ok = sub_s & np.isfinite(dep) & (dep >= cfg.depth_min_m) & (dep <= cfg.depth_max_m)
+    vv, uu = np.nonzero(ok)
+    if vv.size == 0:
+        return np.empty((0, 3)), False
+    z = dep[vv, uu].astype(np.float64)
+    cam = obs.intrinsics
+    u = (uu * stride + c0).astype(np.float64)
+    v = (vv * stride + r0).astype(np.float64)
+    x = (u - cam.cx) * (z / cam.fx)
+    y = (v - cam.cy) * (z / cam.fy)
+    rot = obs.camera2world.rotation
+    pts = np.stack([x, y, z], axis=1) @ rot.T + np.asarray(obs.camera2world.position)
+    if cfg.cluster == "grid":
+        keep = _main_cluster_mask(pts, cfg.cluster_cell_m)
+    else:
+        keep = _depth_gap_mask(z, cfg.cluster_gap_m)
+    main = pts[keep]
+    cent, _ = _voxel_downsample(main, cfg.voxel_m, np.ones(main.shape[0]))
+    return cent, True
+
+
+def instance_points(
+    observation: Observation, detection: Any, *, config: ObjectConfig | None = None
+) -> NDArray[np.float64]:
+    """World points of one detected instance.
+
+    Mask pixels (eroded by ``erode_px``, regularly sampled above ``max_pixels_per_detection``)
+    with valid depth are back-projected with the frame's intrinsics and ``camera2world``,
+    reduced to the main cluster — by default the largest run of camera depths without a jump
+    above ``cluster_gap_m``; with ``cluster="grid"`` the 26-connected component of occupied
+    ``cluster_cell_m`` cells holding the most points — which drops mask pixels that bled onto
+    the background, and voxel-downsampled to ``voxel_m`` (centroid per
+    voxel).
+
+    Parameters
+    ----------
+    observation : Observation
+        The posed RGB-D frame the detection belongs to.
+    detection : Detection
+        Any object with ``mask`` (bool ``(H, W)``), ``label`` and ``confidence``.
+    config : ObjectConfig, optional
+        Layer parameters; defaults to ``ObjectConfig()``.
+
+    Returns
+    -------
+    ndarray of float64, shape (N, 3)
+        Voxel centroids in world metres; ``N = 0`` when no mask pixel has valid depth.
+
+    Raises
+    ------
+    InputError
+        The mask is empty or its shape differs from the frame (the message names
+        ``detection.mask``); the confidence is NaN or outside [0, 1].
+    """
+    cfg = config if config is not None else ObjectConfig()
+    if not isinstance(observation, Observation):
+        raise InputTypeError(
+            f"observation must be an Observation; got {type(observation).__name__}"
+        )
+    mask, _, _ = _validate_detection(detection, "detection", observation.shape)
+    pts, _ = _instance_points(observation, mask, "detection", cfg)
+    return pts
+
+
+# ---------------------------------------------------------------------------------------------
+# the stateful layer
+
+
+@dataclass
+class _Track:
+    """Mutable state of one node (private; the public view is :class:`ObjectNode`)."""
+
+    id: int
+    points: NDArray[np.float64]
+    votes: dict[str, float] = field(default_factory=dict)
+    conf_sum: dict[str, float] = field(default_factory=dict)
+    conf_n: dict[str, int] = field(default_factory=dict)
+    n_observations: int = 0
+    first_seen_step: int = 0
+    last_seen_step: int = 0
+    rejected: bool = False
+    tree: cKDTree | None = None
+    node: ObjectNode | None = None
+
+    def kdtree(self) -> cKDTree:
+        if self.tree is None:
+            from scipy.spatial import cKDTree
+
+            self.tree = cKDTree(self.points)
+        return self.tree
+
+    def vote(self, label: str, confidence: float, n_points: int) -> None:
+        self.votes[label] = self.votes.get(label, 0.0) + confidence * confidence * n_points
+        self.conf_sum[label] = self.conf_sum.get(label, 0.0) + confidence
+        self.conf_n[label] = self.conf_n.get(label, 0) + 1
+
+    def label(self) -> str:
+        # Highest vote; ties go to the alphabetically first label (deterministic).
+        return min(self.votes, key=lambda k: (-self.votes[k], k))
+
+    def to_node(self) -> ObjectNode:
+        if self.node is None:
+            lo = self.points.min(axis=0)
+            hi = self.points.max(axis=0)
+            label = self.label()
+            conf = self.conf_sum[label] / self.conf_n[label]
+            self.node = ObjectNode(
+                id=self.id,
+                label=label,
+                confidence=min(1.0, max(0.0, conf)),
+                position=tuple(float(c) for c in (lo + hi) / 2.0),
+                size=tuple(float(c) for c in hi - lo),
+                label_votes=dict(self.votes),
+                n_points=int(self.points.shape[0]),
+                n_observations=self.n_observations,
+                first_seen_step=self.first_seen_step,
+                last_seen_step=self.last_seen_step,
+                rejected=self.rejected,
+            )
+        return self.node
+
+
+class ObjectLayer:
+    """Object nodes fused incrementally from per-frame detections.
+
+    Parameters
+    ----------
+    config : ObjectConfig, optional
+        Layer parameters; defaults to ``ObjectConfig()``.
+
+    Notes
+    -----
+    Ids are assigned in creation order and never reused. When two nodes merge, the older
+    (smaller id) survives and absorbs the other's points, votes and counts;
+    :meth:`resolve` maps an absorbed id to its survivor.
+
+    Rejection is sticky: a node that verification rejected (:meth:`reject`) stays rejected
+    when it receives new detections and when it is merged with another node — merging means
+    both were one physical object, and that object was judged not to be the target. So a
+    rejected node can never again be returned by :meth:`candidates`.
+    """
+
+    def __init__(self, config: ObjectConfig | None = None) -> None:
+        if config is not None and not isinstance(config, ObjectConfig):
+            raise InputTypeError(f"config must be an ObjectConfig; got {type(config).__name__}")
+        self.config = config if config is not None else ObjectConfig()
+        self._tracks: dict[int, _Track] = {}
+        self._next_id = 0
+        self._alias: dict[int, int] = {}
+        cap = 64
+        self._lo = np.full((cap, 3), np.inf)
+        self._hi = np.full((cap, 3), -np.inf)
+        self._last: ObjectUpdate = ObjectUpdate()
+
+    # -- read access ----------------------------------------------------------------------
+    @property
+    def nodes(self) -> tuple[ObjectNode, ...]:
+        """All current nodes, sorted by id."""
+        return tuple(self._tracks[i].to_node() for i in sorted(self._tracks))
+
+    def __len__(self) -> int:
+        return len(self._tracks)
+
+    def node(self, node_id: int) -> ObjectNode:
+        """The node ``node_id`` (an id absorbed by a merge raises; see :meth:`resolve`)."""
+        return self._track(node_id).to_node()
+
+    def points(self, node_id: int) -> NDArray[np.float64]:
+        """A copy of the node's stored points, shape ``(N, 3)``, world metres."""
+        return self._track(node_id).points.copy()
+
+    def resolve(self, node_id: int) -> int:
+        """The id of the node that now holds ``node_id`` (itself unless it was merged away)."""
+        i = int(node_id)
+        seen = 0
+        while i in self._alias:
+            i = self._alias[i]
+            seen += 1
+        if i not in self._tracks:
+            raise InputError(f"node_id {node_id} does not exist in this object layer")
+        return i
+
+    def candidates(self, label: str) -> list[int]:
+        """Ids of non-rejected nodes whose winning label equals ``label`` (the target candidates)."""
+        return [
+            i
+            for i in sorted(self._tracks)
+            if not self._tracks[i].rejected and self._tracks[i].label() == label
+        ]
+
+    @property
+    def last_update(self) -> ObjectUpdate:
+        """The :class:`ObjectUpdate` of the latest :meth:`integrate` call."""
+        return self._last
+
+    @property
+    def detection_index(self) -> tuple[int | None, ...]:
+        """Per detection of the latest frame, the node it went to (``None`` when skipped)."""
+        return self._last.assignments
+
+    # -- mutation -------------------------------------------------------------------------
+    def reject(self, node_id: int) -> ObjectNode:
+        """Mark the node (or its merge survivor) as rejected by verification; returns it."""
+        t = self._track(self.resolve(node_id))
+        if not t.rejected:
+            t.rejected = True
+            t.node = None
+        return t.to_node()
+
+    def integrate(self, observation: Observation, detections: Sequence[Any]) -> ObjectUpdate:
+        """Fuse the detections of one frame into the layer.
+
+        Parameters
+        ----------
+        observation : Observation
+            The posed RGB-D frame.
+        detections : sequence of Detection
+            The frame's detections; each mask must have the frame's shape.
+
+        Returns
+        -------
+        ObjectUpdate
+            Created, updated and merged node ids, skip counts and per-detection assignments.
+
+        Raises
+        ------
+        InputError, InputTypeError
+            A detection is malformed; the message names ``detections[i]`` and the field. The
+            layer is unchanged when this is raised (all detections are checked first).
+        """
+        if not isinstance(observation, Observation):
+            raise InputTypeError(
+                f"observation must be an Observation; got {type(observation).__name__}"
+            )
+        if isinstance(detections, str | bytes) or not isinstance(detections, Sequence):
+            raise InputTypeError(
+                f"detections must be a sequence of Detection; got {type(detections).__name__}"
+            )
+        shape = observation.shape
+        checked = [
+            _validate_detection(d, f"detections[{i}]", shape) for i, d in enumerate(detections)
+        ]
+        cfg = self.config
+        step = int(observation.step)
+        created: list[int] = []
+        updated: list[int] = []
+        merged: list[tuple[int, int]] = []
+        raw: list[int | None] = []
+        no_depth = few = 0
+        touched: set[int] = set()
+        for i, (mask, label, conf) in enumerate(checked):
+            pts, had_depth = _instance_points(observation, mask, f"detections[{i}]", cfg)
+            if not had_depth:
+                no_depth += 1
+                raw.append(None)
+                continue
+            if pts.shape[0] < cfg.min_points:
+                few += 1
+                raw.append(None)
+                continue
+            target, dist = self._best_match(pts)
+            if target is None or dist is None:
+                t = self._new_track(pts, step)
+                t.vote(label, conf, pts.shape[0])
+                created.append(t.id)
+            else:
+                t = self._tracks[target]
+                self._add_novel_points(t, pts, dist)
+                t.vote(label, conf, pts.shape[0])
+                t.n_observations += 1
+                t.first_seen_step = min(t.first_seen_step, step)
+                t.last_seen_step = max(t.last_seen_step, step)
+                if t.id not in created and t.id not in updated:
+                    updated.append(t.id)
+            t.node = None
+            touched.add(t.id)
+            raw.append(t.id)
+        if cfg.remerge:
+            merged.extend(self._remerge(touched))
+        alive_created = [i for i in created if i in self._tracks]
+        changed = [self.resolve(i) for i in [*updated, *(k for k, _ in merged)]]
+        update = ObjectUpdate(
+            created=tuple(alive_created),
+            updated=tuple(i for i in dict.fromkeys(changed) if i not in set(alive_created)),
+            merged=tuple(merged),
+            skipped_no_depth=no_depth,
+            skipped_few_points=few,
+            assignments=tuple(None if r is None else self.resolve(r) for r in raw),
+        )
+        if no_depth:
+            logger.debug("step %d: %d detection(s) without valid depth skipped", step, no_depth)
+        self._last = update
+        return update
+
+    # -- internals ------------------------------------------------------------------------
+    def _track(self, node_id: int) -> _Track:
+        try:
+            return self._tracks[int(node_id)]
+        except (KeyError, TypeError, ValueError):
+            extra = ""
+            if isinstance(node_id, int) and node_id in self._alias:
+                extra = f" (merged into {self.resolve(node_id)})"
+            raise InputError(
+                f"node_id {node_id!r} does not exist in this object layer{extra}"
+            ) from None
+
+    def _new_track(self, pts: NDArray[np.float64], step: int) -> _Track:
+        t = _Track(
+            id=self._next_id,
+            points=pts,
+            first_seen_step=step,
+            last_seen_step=step,
+            n_observations=1,
+        )
+        self._next_id += 1
+        self._tracks[t.id] = t
+        self._cap_points(t)
+        self._store_box(t)
+        return t
+
+    def _store_box(self, t: _Track) -> None:
+        if t.id >= self._lo.shape[0]:
+            cap = max(2 * self._lo.shape[0], t.id + 1)
+            lo = np.full((cap, 3), np.inf)
+            hi = np.full((cap, 3), -np.inf)
+            lo[: self._lo.shape[0]] = self._lo
+            hi[: self._hi.shape[0]] = self._hi
+            self._lo, self._hi = lo, hi
+        self._lo[t.id] = t.points.min(axis=0)
+        self._hi[t.id] = t.points.max(axis=0)
+
+    def _near_boxes(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.int64]:
+        r = self.config.merge_radius_m
+        n = self._next_id
+        ok = np.all((self._lo[:n] <= hi + r) & (self._hi[:n] >= lo - r), axis=1)
+        return np.flatnonzero(ok)
+
+    def _overlap(self, pts: NDArray[np.float64], t: _Track) -> tuple[float, NDArray[np.float64]]:
+        """Share of ``pts`` within ``merge_radius_m`` of ``t``, and each point's distance (inf beyond)."""
+        d, _ = t.kdtree().query(pts, k=1, distance_upper_bound=self.config.merge_radius_m)
+        dist: NDArray[np.float64] = np.asarray(d, dtype=np.float64)
+        return float(np.count_nonzero(np.isfinite(dist)) / pts.shape[0]), dist
+
+    def _best_match(
+        self, pts: NDArray[np.float64]
+    ) -> tuple[int | None, NDArray[np.float64] | None]:
+        cands = self._near_boxes(pts.min(axis=0), pts.max(axis=0))
+        best, best_share, best_d = None, self.config.merge_overlap, None
+        for c in cands:
+            share, d = self._overlap(pts, self._tracks[int(c)])
+            if share >= best_share:
+                best, best_share, best_d = int(c), share, d
+        return best, best_d
+
+    def _add_novel_points(
+        self, t: _Track, pts: NDArray[np.float64], dist: NDArray[np.float64]
+    ) -> None:
+        """Add the points not already represented (no node point within half a voxel)."""
+        novel = pts[dist >= 0.5 * self.config.voxel_m]
+        if novel.shape[0] == 0:
+            return
+        t.points = np.concatenate([t.points, novel])
+        self._cap_points(t)
+        t.tree = None
+        self._store_box(t)
+
+    def _add_points(self, t: _Track, pts: NDArray[np.float64]) -> None:
+        both = np.concatenate([t.points, pts])
+        t.points, _ = _voxel_downsample(both, self.config.voxel_m, np.ones(both.shape[0]))
+        self._cap_points(t)
+        t.tree = None
+        self._store_box(t)
+
+    def _cap_points(self, t: _Track) -> None:
+        cap = self.config.max_points_per_object
+        voxel = self.config.voxel_m
+        while t.points.shape[0] > cap:
+            voxel *= 2.0
+            t.points, _ = _voxel_downsample(t.points, voxel, np.ones(t.points.shape[0]))
+
+    def _absorb(self, keep: _Track, gone: _Track) -> None:
+        self._add_points(keep, gone.points)
+        for label, v in gone.votes.items():
+            keep.votes[label] = keep.votes.get(label, 0.0) + v
+            keep.conf_sum[label] = keep.conf_sum.get(label, 0.0) + gone.conf_sum[label]
+            keep.conf_n[label] = keep.conf_n.get(label, 0) + gone.conf_n[label]
+        keep.n_observations += gone.n_observations
+        keep.first_seen_step = min(keep.first_seen_step, gone.first_seen_step)
+        keep.last_seen_step = max(keep.last_seen_step, gone.last_seen_step)
+        keep.rejected = keep.rejected or gone.rejected
+        keep.node = None
+        del self._tracks[gone.id]
+        self._alias[gone.id] = keep.id
+        self._lo[gone.id] = np.inf
+        self._hi[gone.id] = -np.inf
+
+    def _remerge(self, touched: set[int]) -> list[tuple[int, int]]:
+        """Merge touched nodes with any node they now overlap (smaller into larger share)."""
+        out: list[tuple[int, int]] = []
+        queue = sorted(touched)
+        while queue:
+            a_id = queue.pop(0)
+            if a_id not in self._tracks:
+                continue
+            a = self._tracks[a_id]
+            for c in self._near_boxes(self._lo[a_id], self._hi[a_id]):
+                b_id = int(c)
+                if b_id == a_id or b_id not in self._tracks:
+                    continue
+                b = self._tracks[b_id]
+                small, large = (a, b) if a.points.shape[0] <= b.points.shape[0] else (b, a)
+                if self._overlap(small.points, large)[0] >= self.config.merge_overlap:
+                    keep, gone = (a, b) if a_id < b_id else (b, a)
+                    self._absorb(keep, gone)
+                    out.append((keep.id, gone.id))
+                    queue.append(keep.id)
+                    break
+        return out
+
+
+# ---------------------------------------------------------------------------------------------
+# object-viewpoint edges
+
+
+def object_viewpoint_edges(
+    objects: Sequence[ObjectNode],
+    viewpoints: Sequence[ViewpointNode],
+    see_through: ArrayLike,
+    spec: GridSpec,
+    *,
+    cover_radius_m: float = 2.5,
+    fallback: EdgeFallback = "closest_visible_or_closest",
+) -> tuple[ObjectViewpointEdge, ...]:
+    """Edges between objects and the viewpoints that see them (paper §"Object Nodes").
+
+    An object and a viewpoint are linked when the object's footprint (its 3-D box projected on
+    the floor) comes within ``cover_radius_m`` of the viewpoint and the straight line on the
+    grid from the viewpoint's cell to the footprint is see-through. The object's own cells are
+    obstacles in most maps, so the line is checked only up to the footprint: it ends at the
+    cell just outside the footprint's nearest point (half a cell beyond the box), and a
+    viewpoint inside that box sees the object trivially.
+
+    An object with no such viewpoint is linked to one fallback viewpoint: ``"closest_visible"``
+    — the closest viewpoint with line of sight at any distance (the paper's rule; no edge if
+    none is visible); ``"closest_visible_or_closest"`` (default) — that, else the closest
+    viewpoint, so that every object appears under some viewpoint in the prompt; ``"none"`` —
+    no fallback.
+
+    Parameters
+    ----------
+    objects : sequence of ObjectNode
+        The object nodes.
+    viewpoints : sequence of ViewpointNode
+        The viewpoint nodes.
+    see_through : array_like of bool, shape spec.shape
+        ``True`` where a sight line may pass (e.g. free or low cells of the map). Objects on
+        furniture are seen across it only if those cells are see-through here.
+    spec : GridSpec
+        The grid of ``see_through``.
+    cover_radius_m : float
+        ζ_cover, metres.
+    fallback : {"closest_visible_or_closest", "closest_visible", "none"}
+        What links an object that no viewpoint covers.
+
+    Returns
+    -------
+    tuple of ObjectViewpointEdge
+        Sorted by ``(object_id, viewpoint_id)``.
+
+    Examples
+    --------
+    >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.1, shape=(40, 40))
+    >>> grid = np.ones((40, 40), dtype=bool); grid[:, 20] = False      # a wall at x = 2.0
+    >>> obj = ObjectNode(id=0, label="chair", confidence=0.9, position=(1.5, 1.0, 0.4),
+    ...                  size=(0.4, 0.4, 0.8))
+    >>> vps = [ViewpointNode(id=0, position=(0.5, 1.0, 0.0)),
+    ...        ViewpointNode(id=1, position=(3.0, 1.0, 0.0))]
+    >>> [(e.object_id, e.viewpoint_id) for e in object_viewpoint_edges([obj], vps, grid, spec)]
+    [(0, 0)]
+    """
+    grid = check_array(see_through, "see_through", dtype=bool)
+    if grid.shape != spec.shape:
+        raise InputError(
+            f"see_through must have shape {spec.shape} to match spec; got {grid.shape}"
+        )
+    radius = check_positive(cover_radius_m, "cover_radius_m")
+    check_option(fallback, "fallback", _FALLBACKS)
+    objs = list(objects)
+    vps = list(viewpoints)
+    for i, o in enumerate(objs):
+        if not isinstance(o, ObjectNode):
+            raise InputTypeError(f"objects[{i}] must be an ObjectNode; got {type(o).__name__}")
+    for i, v in enumerate(vps):
+        if not isinstance(v, ViewpointNode):
+            raise InputTypeError(f"viewpoints[{i}] must be a ViewpointNode; got {type(v).__name__}")
+    if not objs or not vps:
+        return ()
+    res = spec.resolution_m
+    centre = np.array([o.position[:2] for o in objs], dtype=np.float64)  # (O, 2)
+    half = np.array([o.size[:2] for o in objs], dtype=np.float64) / 2.0
+    lo = centre - half
+    hi = centre + half
+    vxy = np.array([v.position[:2] for v in vps], dtype=np.float64)  # (V, 2)
+    # Nearest point of each footprint box to each viewpoint, and the distance to it.
+    near = np.clip(vxy[None, :, :], lo[:, None, :], hi[:, None, :])  # (O, V, 2)
+    diff = vxy[None, :, :] - near
+    dist = np.hypot(diff[..., 0], diff[..., 1])  # (O, V)
+    inside = dist <= 0.5 * res
+    # End the sight line half a cell outside the footprint, toward the viewpoint.
+    unit = diff / np.where(dist > 0, dist, 1.0)[..., None]
+    end_xy = near + unit * (0.5 * res)
+    start_c = world_to_cell(np.broadcast_to(vxy[None], end_xy.shape).reshape(-1, 2), spec)
+    end_c = world_to_cell(end_xy.reshape(-1, 2), spec)
+    # Sight lines must start and end inside the grid.
+    ok_bounds = cells_in_bounds(start_c, spec) & cells_in_bounds(end_c, spec)
+    visible = np.zeros(start_c.shape[0], dtype=bool)
+    idx = np.flatnonzero(ok_bounds & ~inside.ravel())
+    if idx.size:
+        visible[idx] = lines_of_sight(grid, start_c[idx], end_c[idx])
+    visible |= inside.ravel()
+    seen = visible.reshape(dist.shape)
+    covered = seen & (dist <= radius)
+    pairs: set[tuple[int, int]] = set()
+    for oi, vi in zip(*np.nonzero(covered), strict=True):
+        pairs.add((objs[oi].id, vps[vi].id))
+    if fallback != "none":
+        for oi in np.flatnonzero(~covered.any(axis=1)):
+            vis = np.flatnonzero(seen[oi])
+            if vis.size:
+                vi = int(vis[np.argmin(dist[oi, vis])])
+            elif fallback == "closest_visible_or_closest":
+                vi = int(np.argmin(dist[oi]))
+            else:
+                continue
+            pairs.add((objs[oi].id, vps[vi].id))
+    return tuple(ObjectViewpointEdge(object_id=o, viewpoint_id=v) for o, v in sorted(pairs))
