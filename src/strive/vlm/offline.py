@@ -1,0 +1,356 @@
+"""The offline reasoner: answers the paper's prompts from the JSON in their text, no network.
+
+It reads only what a real VLM would read: the system prompt and the user text (it is never
+handed the graph). It finds the scene JSON line, the target (``Find the <target>.``) and the
+question lines the request builders write, applies the co-occurrence statistics of
+:mod:`strive.vlm.stats`, and replies in the paper's JSON format. It cannot see pixels: for
+verification it judges only from the detector label, its confidence and the labels of the other
+objects in the room that the prompt lists.
+
+Rules (all documented in docs/vlm.md):
+
+* **next room**: for each partially explored room, ``p`` = noisy-or of ``P(target | labels
+  seen in the room)`` and the best confidence of a non-rejected object labelled as the target
+  there; ``score = p / (distance + room_cost_m)`` (probability of success per metre, with
+  ``room_cost_m`` the cost of exploring a room once there); the best score wins, ties by
+  distance, then id. Rooms without a distance score 0.
+* **early stop**: keep exploring the room iff it still has viewpoints with frontiers and
+  ``P(target | labels in the room) >= continue_threshold``.
+* **verification**: reject unless the label names the target; else accept iff the noisy-or of
+  the detector confidence (0.5 when not sent) and ``P(target | room labels)`` reaches
+  ``accept_threshold``.
+* **viewpoint**: ``score = p / (distance + 1 m)`` with ``p`` from the labels seen from the
+  viewpoint and in its room, halved when the viewpoint has no frontier.
+
+With ``temperature > 0`` in the request and an ``rng``, log-scores get Gumbel noise times the
+temperature (sampling instead of argmax); otherwise the reasoner is deterministic.
+
+>>> from strive.core import RoomNode, SceneGraph
+>>> from strive.prompt import PromptContext, next_room_request
+>>> g = SceneGraph(rooms=(RoomNode(id=0), RoomNode(id=1)))
+>>> req = next_room_request(g, PromptContext(target="bed", position=(0, 0, 0)),
+...                         room_distances={0: 9.0, 1: 2.0})
+>>> reply = OfflineReasoner().complete(req)
+>>> reply.parsed["final_answer"], reply.meta["estimated_tokens"]
+(1, True)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import time
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from strive.core.checks import check_in_range, check_positive
+from strive.core.errors import VLMResponseError
+from strive.prompt.templates import TEMPLATE_NAMES, system_prompt
+from strive.protocols import VLMRequest, VLMResponse
+from strive.vlm.stats import CooccurrenceStats, same_label
+
+__all__ = ["CHARS_PER_TOKEN", "IMAGE_TOKENS", "OfflineReasoner", "estimate_tokens"]
+
+#: Characters per token of :func:`estimate_tokens` (the usual rule of thumb for English/JSON).
+CHARS_PER_TOKEN = 4
+#: Tokens counted per image (Gemini's fixed cost for an image up to 384 px; a round figure).
+IMAGE_TOKENS = 258
+
+_TARGET = re.compile(r"^Find the (.+)\.$", re.MULTILINE)
+_IN_ROOM = re.compile(r"in Room (\d+)\.")
+_ROOM_Q = re.compile(r"^Room under consideration: (\d+)\.", re.MULTILINE)
+_CANDIDATES = "Candidate viewpoints: "
+
+
+def estimate_tokens(text: str) -> int:
+    """Estimated token count: ``ceil(len(text) / 4)`` characters (0 for empty text).
+
+    >>> estimate_tokens(""), estimate_tokens("abcd"), estimate_tokens("abcde")
+    (0, 1, 2)
+    """
+    return -(-len(text) // CHARS_PER_TOKEN)
+
+
+def _json_lines(text: str) -> Iterable[dict[str, Any]]:
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("{") and s.endswith("}"):
+            try:
+                value = json.loads(s)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(value, dict):
+                yield value
+
+
+def _find_scene(text: str) -> dict[str, Any]:
+    for value in _json_lines(text):
+        if value.keys() <= {"objects", "viewpoints", "rooms"}:
+            return value
+    raise VLMResponseError("offline reasoner: the request carries no scene JSON line")
+
+
+def _find_detection(text: str) -> dict[str, Any]:
+    for value in _json_lines(text):
+        if "label" in value and "box_xyxy" in value:
+            return value
+    raise VLMResponseError("offline reasoner: the request carries no detection JSON line")
+
+
+class _Scene:
+    """Index of the prompt JSON (what the model was sent, not the graph)."""
+
+    def __init__(self, data: Mapping[str, Any]) -> None:
+        self.objects = {int(o["object_idx"]): o for o in data.get("objects", [])}
+        self.viewpoints = {int(v["viewpoint_idx"]): v for v in data.get("viewpoints", [])}
+        self.rooms = {int(r["room_idx"]): r for r in data.get("rooms", [])}
+        self.room_of_vp = {
+            int(v): rid for rid, r in self.rooms.items() for v in r.get("viewpoints", [])
+        }
+
+    def objects_of_viewpoints(self, vps: Iterable[int]) -> list[Mapping[str, Any]]:
+        ids: set[int] = set()
+        for v in vps:
+            vp = self.viewpoints.get(int(v))
+            if vp is None:
+                continue
+            for o in vp.get("objects", []):
+                if isinstance(o, Mapping):  # the nested variant
+                    ids.add(int(o["object_idx"]))
+                    self.objects.setdefault(int(o["object_idx"]), o)
+                else:
+                    ids.add(int(o))
+        return [self.objects[i] for i in sorted(ids) if i in self.objects]
+
+    def room_objects(self, room_id: int) -> list[Mapping[str, Any]]:
+        return self.objects_of_viewpoints(self.rooms.get(room_id, {}).get("viewpoints", []))
+
+
+def _labels(objects: Iterable[Mapping[str, Any]]) -> list[str]:
+    return [str(o.get("class", "")) for o in objects if o.get("class")]
+
+
+def _target_conf(objects: Iterable[Mapping[str, Any]], target: str) -> float:
+    best = 0.0
+    for o in objects:
+        if not o.get("rejected") and same_label(str(o.get("class", "")), target):
+            best = max(best, float(o.get("confidence", 0.0)))
+    return best
+
+
+def _noisy_or(a: float, b: float) -> float:
+    return 1.0 - (1.0 - a) * (1.0 - b)
+
+
+class OfflineReasoner:
+    """A :class:`~strive.protocols.VLM` that reasons from co-occurrence statistics.
+
+    Parameters
+    ----------
+    statistics : path, optional
+        A statistics file written by ``scripts/build_cooccurrence.py``; default: the one
+        shipped in the package.
+    rng : numpy.random.Generator, optional
+        Source of the Gumbel noise used when a request has ``temperature > 0``; without it the
+        reasoner is deterministic at every temperature.
+    room_cost_m : float, optional
+        Cost of exploring a room once reached, metres (next-room score denominator).
+    continue_threshold : float, optional
+        Early stop: keep exploring when ``P(target | room labels)`` reaches this.
+    accept_threshold : float, optional
+        Verification: accept when the noisy-or of confidence and context reaches this.
+    """
+
+    model = "strive-offline"
+
+    def __init__(
+        self,
+        *,
+        statistics: str | os.PathLike[str] | None = None,
+        rng: np.random.Generator | None = None,
+        room_cost_m: float = 3.0,
+        continue_threshold: float = 0.5,
+        accept_threshold: float = 0.6,
+    ) -> None:
+        self.stats = CooccurrenceStats.load(statistics)
+        self.rng = rng
+        self.room_cost_m = check_positive(room_cost_m, "room_cost_m", allow_zero=True)
+        self.continue_threshold = check_in_range(continue_threshold, "continue_threshold", 0, 1)
+        self.accept_threshold = check_in_range(accept_threshold, "accept_threshold", 0, 1)
+        self._kinds = {system_prompt(n): n for n in TEMPLATE_NAMES}
+
+    # dispatch ---------------------------------------------------------------------------
+    def _kind(self, request: VLMRequest) -> str:
+        if request.purpose in ("verify", "reverify"):
+            return "verify"
+        if request.purpose in TEMPLATE_NAMES:
+            return request.purpose
+        kind = self._kinds.get(request.system)
+        if kind is not None:
+            return "verify" if kind == "reverify" else kind
+        if '"box_xyxy"' in request.user:
+            return "verify"
+        if _CANDIDATES in request.user:
+            return "viewpoint"
+        if _ROOM_Q.search(request.user):
+            return "early_stop"
+        return "next_room"
+
+    def complete(self, request: VLMRequest) -> VLMResponse:
+        """Answer ``request`` in the paper's JSON format; tokens are estimated (``meta``).
+
+        Raises
+        ------
+        VLMResponseError
+            The request text lacks what the question needs (no scene JSON, no target).
+        """
+        t0 = time.perf_counter()
+        found = _TARGET.search(request.user)
+        if found is None:
+            raise VLMResponseError("offline reasoner: the request has no 'Find the <target>.' line")
+        target = found.group(1)
+        kind = self._kind(request)
+        temperature = max(0.0, float(request.temperature))
+        if kind == "verify":
+            parsed = self._verify(target, _find_detection(request.user))
+        else:
+            scene = _Scene(_find_scene(request.user))
+            if kind == "early_stop":
+                parsed = self._early_stop(target, scene, request.user)
+            elif kind == "viewpoint":
+                parsed = self._viewpoint(target, scene, request.user, temperature)
+            else:
+                parsed = self._next_room(target, scene, temperature)
+        text = json.dumps(parsed, ensure_ascii=True)
+        prompt = estimate_tokens(request.system) + estimate_tokens(request.user)
+        prompt += IMAGE_TOKENS * len(request.images)
+        return VLMResponse(
+            text=text,
+            parsed=parsed,
+            prompt_tokens=prompt,
+            completion_tokens=estimate_tokens(text),
+            latency_s=time.perf_counter() - t0,
+            model=self.model,
+            meta={"provider": "offline", "estimated_tokens": True, "kind": kind},
+        )
+
+    # scoring ----------------------------------------------------------------------------
+    def _pick(self, scores: Mapping[int, float], tiebreak: Mapping[int, float], t: float) -> int:
+        keys = sorted(scores)
+        if t > 0 and self.rng is not None:
+            noise = self.rng.gumbel(size=len(keys))
+            noisy = {
+                k: math.log(max(scores[k], 1e-12)) + t * float(n)
+                for k, n in zip(keys, noise, strict=True)
+            }
+            return max(keys, key=lambda k: (noisy[k], -tiebreak.get(k, math.inf), -k))
+        return max(keys, key=lambda k: (scores[k], -tiebreak.get(k, math.inf), -k))
+
+    def _next_room(self, target: str, scene: _Scene, temperature: float) -> dict[str, Any]:
+        partial = sorted(r for r, room in scene.rooms.items() if not room.get("state"))
+        if not partial:
+            raise VLMResponseError("offline reasoner: no partially explored room in the JSON")
+        scores: dict[int, float] = {}
+        dist: dict[int, float] = {}
+        steps = []
+        for rid in partial:
+            objs = scene.room_objects(rid)
+            labels = _labels(objs)
+            p = _noisy_or(self.stats.target_probability(target, labels), _target_conf(objs, target))
+            d = float(scene.rooms[rid].get("distance", math.inf))
+            dist[rid] = d
+            scores[rid] = p / (d + self.room_cost_m) if math.isfinite(d) else 0.0
+            seen = ", ".join(sorted(set(labels))[:6]) or "nothing yet"
+            steps.append(
+                f"Room {rid}: P({target})={p:.2f} given {seen}; distance {d:.2f} m; "
+                f"score {scores[rid]:.3f}."
+            )
+        best = self._pick(scores, dist, temperature)
+        return {
+            "steps": " ".join(steps),
+            "final_answer": best,
+            "reason": f"Room {best} has the best chance of containing the {target} per metre "
+            "of travel.",
+        }
+
+    def _early_stop(self, target: str, scene: _Scene, user: str) -> dict[str, Any]:
+        found = _ROOM_Q.search(user)
+        if found is None:
+            raise VLMResponseError("offline reasoner: the early-stop request names no room")
+        rid = int(found.group(1))
+        objs = scene.room_objects(rid)
+        labels = _labels(objs)
+        p = self.stats.target_probability(target, labels)
+        vps = scene.rooms.get(rid, {}).get("viewpoints", [])
+        frontier = any(scene.viewpoints.get(int(v), {}).get("has_frontier") for v in vps)
+        keep = frontier and p >= self.continue_threshold
+        seen = ", ".join(sorted(set(labels))[:8]) or "nothing"
+        return {
+            "steps": f"Room {rid} shows {seen}; P({target} in the room)={p:.2f}; "
+            f"inner frontiers left: {'yes' if frontier else 'no'}.",
+            "continue_exploring": keep,
+            "reason": (
+                f"A {target} is likely hidden in Room {rid}."
+                if keep
+                else f"A {target} is unlikely behind the remaining occlusions of Room {rid}."
+            ),
+        }
+
+    def _verify(self, target: str, det: Mapping[str, Any]) -> dict[str, Any]:
+        label = str(det.get("label", ""))
+        if not same_label(label, target):
+            return {
+                "is_target": False,
+                "confidence": 0.9,
+                "reason": f"The detector label {label!r} does not name the {target}.",
+            }
+        conf = float(det.get("confidence", 0.5))
+        room = [str(s) for s in det.get("room_objects", [])]
+        others = [s for s in room if not same_label(s, target)]
+        p_ctx = self.stats.target_probability(target, others)
+        support = _noisy_or(conf, p_ctx)
+        ok = support >= self.accept_threshold
+        return {
+            "is_target": ok,
+            "confidence": round(support if ok else 1.0 - support, 2),
+            "reason": f"Detector confidence {conf:.2f} and room context P={p_ctx:.2f} give "
+            f"support {support:.2f} ({'>=' if ok else '<'} {self.accept_threshold:.2f}).",
+        }
+
+    def _viewpoint(
+        self, target: str, scene: _Scene, user: str, temperature: float
+    ) -> dict[str, Any]:
+        listing: list[dict[str, Any]] = []
+        for line in user.splitlines():
+            if line.startswith(_CANDIDATES):
+                listing = json.loads(line[len(_CANDIDATES) :])
+                break
+        if not listing:
+            raise VLMResponseError("offline reasoner: the viewpoint request lists no candidates")
+        scores: dict[int, float] = {}
+        dist: dict[int, float] = {}
+        for item in listing:
+            v = int(item["viewpoint_idx"])
+            d = float(item.get("distance", math.inf))
+            dist[v] = d
+            objs = scene.objects_of_viewpoints([v])
+            rid = scene.room_of_vp.get(v)
+            if rid is not None:
+                objs = objs + scene.room_objects(rid)
+            p = _noisy_or(
+                self.stats.target_probability(target, _labels(objs)), _target_conf(objs, target)
+            )
+            if not scene.viewpoints.get(v, {}).get("has_frontier", True):
+                p *= 0.5
+            scores[v] = p / (d + 1.0) if math.isfinite(d) else 0.0
+        best = self._pick(scores, dist, temperature)
+        return {
+            "steps": " ".join(f"Viewpoint {v}: score {s:.3f}." for v, s in sorted(scores.items())),
+            "final_answer": best,
+            "reason": f"Viewpoint {best} best trades the chance of seeing the {target} "
+            "against travel.",
+        }

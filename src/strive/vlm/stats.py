@@ -1,0 +1,154 @@
+"""Co-occurrence statistics behind the offline reasoner: P(target in room | objects seen).
+
+The statistics (``strive/vlm/data/cooccurrence.json``, built by
+``scripts/build_cooccurrence.py`` from the shared ProcTHOR houses) count, per room type
+(Kitchen, LivingRoom, Bedroom, Bathroom), the rooms and the rooms containing each detector
+label. The room type is the latent variable:
+
+* ``P(type)`` = share of rooms of that type;
+* ``P(label present | type)`` = (rooms of the type with the label + 1) / (rooms of the type + 2)
+  (Laplace smoothing, so no label ever rules a type out);
+* ``P(type | L) ∝ P(type) · Π_{l ∈ L} P(l | type) ^ τ`` over the set ``L`` of *known* labels
+  seen in the room, with the tempering exponent ``τ = 1 / sqrt(|L|)`` because labels of one
+  room are correlated evidence (a plain naive Bayes product over 30 kitchen objects would be
+  absurdly certain);
+* ``P(target | L) = Σ_type P(type | L) · P(target present | type)``.
+
+Labels the table has never seen carry no evidence and are ignored (so does an empty room,
+which gets the prior). Only presence is used: rooms are seen partially, so a missing label is
+not evidence of absence. Labels are compared after lower-casing, trimming and treating ``_``
+and spaces alike (``"tv monitor"`` is ``"tv_monitor"``).
+
+>>> stats = CooccurrenceStats.load()
+>>> p_kitchen = stats.target_probability("bed", ["fridge", "stove burner"])
+>>> p_bedroom = stats.target_probability("bed", ["dresser", "alarm clock"])
+>>> p_kitchen < 0.1 < 0.5 < p_bedroom
+True
+>>> stats.target_probability("bed", ["zzz unknown thing"]) == stats.target_probability("bed", [])
+True
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from strive.core.errors import FileFormatError
+
+__all__ = ["STATS_FORMAT", "CooccurrenceStats", "normalize_label", "same_label"]
+
+STATS_FORMAT = "strive.cooccurrence"
+
+
+def normalize_label(label: str) -> str:
+    """Lower-case, trim, ``_`` → space, collapse whitespace: the key used for lookups.
+
+    >>> normalize_label("  TV_Monitor ")
+    'tv monitor'
+    """
+    return " ".join(label.replace("_", " ").lower().split())
+
+
+def same_label(a: str, b: str) -> bool:
+    """Whether two labels are the same after :func:`normalize_label`.
+
+    >>> same_label("tv_monitor", "TV monitor")
+    True
+    """
+    return normalize_label(a) == normalize_label(b)
+
+
+@dataclass(frozen=True)
+class CooccurrenceStats:
+    """Room-type counts and per-label room counts (see the module docstring).
+
+    Attributes
+    ----------
+    room_types : dict of str to int
+        Number of rooms of each type.
+    labels : dict of str to dict of str to int
+        Normalised label -> room type -> rooms of the type containing the label.
+    source : str
+        Where the numbers came from.
+    """
+
+    room_types: Mapping[str, int]
+    labels: Mapping[str, Mapping[str, int]]
+    source: str = ""
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str] | None = None) -> CooccurrenceStats:
+        """Read a statistics file; ``None`` reads the one shipped with the package."""
+        if path is None:
+            ref = resources.files("strive.vlm").joinpath("data", "cooccurrence.json")
+            text = ref.read_text("utf-8")
+            where = "strive/vlm/data/cooccurrence.json"
+        else:
+            p = Path(path)
+            where = str(p)
+            try:
+                text = p.read_text("utf-8")
+            except OSError as exc:
+                raise FileFormatError(f"{p}: cannot read statistics: {exc}") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FileFormatError(f"{where}: not valid JSON ({exc.msg})") from None
+        if not isinstance(data, dict) or data.get("format") != STATS_FORMAT:
+            raise FileFormatError(f"{where}: format must be {STATS_FORMAT!r}")
+        if data.get("version") != 1:
+            raise FileFormatError(f"{where}: unsupported version {data.get('version')!r}")
+        try:
+            types = {str(k): int(v) for k, v in data["room_types"].items()}
+            labels: dict[str, dict[str, int]] = {}
+            for label, per_type in data["labels"].items():
+                key = normalize_label(str(label))
+                merged = labels.setdefault(key, {})
+                for t, c in per_type.items():
+                    merged[str(t)] = merged.get(str(t), 0) + int(c)
+        except (KeyError, AttributeError, TypeError, ValueError) as exc:
+            raise FileFormatError(f"{where}: malformed statistics ({exc})") from None
+        if not types or any(v <= 0 for v in types.values()):
+            raise FileFormatError(f"{where}: room_types must hold positive room counts")
+        return cls(room_types=types, labels=labels, source=str(data.get("source", where)))
+
+    def knows(self, label: str) -> bool:
+        """Whether ``label`` is in the table."""
+        return normalize_label(label) in self.labels
+
+    def _p_label(self, label: str, room_type: str) -> float:
+        n = self.room_types[room_type]
+        c = self.labels.get(label, {}).get(room_type, 0)
+        return (c + 1.0) / (n + 2.0)
+
+    def room_type_posterior(self, labels: Iterable[str]) -> dict[str, float]:
+        """``P(type | labels)`` over the room types (known labels only, tempered)."""
+        known = sorted({normalize_label(s) for s in labels} & self.labels.keys())
+        total = sum(self.room_types.values())
+        tau = 1.0 / math.sqrt(len(known)) if known else 1.0
+        logp = {}
+        for t, n in self.room_types.items():
+            lp = math.log(n / total)
+            for label in known:
+                lp += tau * math.log(self._p_label(label, t))
+            logp[t] = lp
+        top = max(logp.values())
+        w = {t: math.exp(v - top) for t, v in logp.items()}
+        z = sum(w.values())
+        return {t: v / z for t, v in sorted(w.items())}
+
+    def target_probability(self, target: str, labels: Iterable[str]) -> float:
+        """``P(target present in the room | labels seen in it)``, in [0, 1].
+
+        A target the table has never seen gets the label-free base rate 0.5.
+        """
+        key = normalize_label(target)
+        if key not in self.labels:
+            return 0.5
+        post = self.room_type_posterior(labels)
+        return float(sum(p * self._p_label(key, t) for t, p in post.items()))
