@@ -70,9 +70,7 @@ def run(*, quick: bool = False) -> dict[str, Any]:
     from strive.layers.objects import ObjectLayer
 
     layer = ObjectLayer()
-    frames = [
-        synthetic_frame(20.0 * (k % 5), 20.0 * (k // 5), 0.3 * k, step=k) for k in range(25)
-    ]
+    frames = [synthetic_frame(20.0 * (k % 5), 20.0 * (k // 5), 0.3 * k, step=k) for k in range(25)]
     for obs, dets in frames:
         layer.integrate(obs, dets)
     n_objects = len(layer)
