@@ -42,7 +42,7 @@ _FALSE = {"false", "no", "n", "0", "stop", "reject", "rejected"}
 
 def _to_int(v: Any) -> Any:
     if isinstance(v, bool):
-        return v  # let pydantic reject it
+        raise ValueError("must be an integer id, not a boolean")
     if isinstance(v, float) and v.is_integer():
         return int(v)
     if isinstance(v, str):

@@ -17,7 +17,7 @@ decides. The episode never crashes on a VLM problem; the :class:`Decision` says 
 >>> ctx = PromptContext(target="bed", position=(0.0, 0.0, 0.0))
 >>> d = choose_next_room(Echo(), g, ctx, room_distances={1: 5.0, 2: 3.0})
 >>> d.choice, d.repaired, d.fallback_used, d.calls
-(2, False, True, 2)
+(2, True, True, 2)
 >>> d.errors[0]
 'final_answer 7 is not a partially explored room; choose one of [1, 2]'
 """
