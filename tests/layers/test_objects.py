@@ -626,3 +626,23 @@ def test_edges_on_an_open_grid_follow_distance_alone(
         assert edges == ()
     # with the default fallback the single viewpoint is always linked
     assert _pairs(object_viewpoint_edges([obj], [_vp(0, vx, vy)], grid, SPEC)) == [(0, 0)]
+
+
+@pytest.mark.parametrize("label_guard", [True, False])
+def test_small_objects_on_furniture_are_not_absorbed(label_guard: bool) -> None:
+    table: Box = ((3.0, 0.0, 0.25), (1.2, 1.2, 0.5))
+    vase: Box = ((2.7, 0.0, 0.575), (0.3, 0.3, 0.15))
+    obs, ids = _render([table, vase], 0.0, 0.0, 0.0)
+    layer = ObjectLayer(ObjectConfig(label_guard=label_guard, erode_px=0))
+    up = layer.integrate(
+        obs,
+        [
+            Detection(mask=ids == 0, label="table", confidence=0.9),
+            Detection(mask=ids == 1, label="vase", confidence=0.9),
+        ],
+    )
+    if label_guard:
+        assert up.assignments == (0, 1)
+        assert [n.label for n in layer.nodes] == ["table", "vase"]
+    else:  # the plain overlap rule lets the table swallow the vase
+        assert up.assignments == (0, 0)

@@ -110,6 +110,12 @@ class ObjectConfig(FrozenModel):
         :attr:`ObjectUpdate.skipped_few_points`).
     remerge : bool
         After each frame, merge nodes touched in the frame with nodes they now overlap.
+    label_guard : bool
+        When the instance's label differs from the node's winning label, also require the
+        reverse overlap (share of the node's points near the instance) to reach
+        ``merge_overlap``. Without it, small objects lying on furniture (a mug on a table, a
+        book on a shelf) are absorbed by the furniture, whose surface is within
+        ``merge_radius_m`` of most of their points. The same guard applies to node merges.
     """
 
     voxel_m: float = Field(default=0.05, gt=0)
@@ -125,6 +131,7 @@ class ObjectConfig(FrozenModel):
     max_pixels_per_detection: int = Field(default=2000, ge=16)
     min_points: int = Field(default=3, ge=1)
     remerge: bool = True
+    label_guard: bool = True
 
     @model_validator(mode="after")
     def _depth_range(self) -> ObjectConfig:
@@ -595,7 +602,7 @@ class ObjectLayer:
                 few += 1
                 raw.append(None)
                 continue
-            target, dist = self._best_match(pts)
+            target, dist = self._best_match(pts, label)
             if target is None or dist is None:
                 t = self._new_track(pts, step)
                 t.vote(label, conf, pts.shape[0])
@@ -678,15 +685,31 @@ class ObjectLayer:
         dist: NDArray[np.float64] = np.asarray(d, dtype=np.float64)
         return float(np.count_nonzero(np.isfinite(dist)) / pts.shape[0]), dist
 
+    def _share_near(self, pts: NDArray[np.float64], other: NDArray[np.float64]) -> float:
+        """Share of ``pts`` within ``merge_radius_m`` of ``other`` (KD-tree over ``other``)."""
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(other).query(pts, k=1, distance_upper_bound=self.config.merge_radius_m)
+        return float(np.count_nonzero(np.isfinite(d)) / pts.shape[0])
+
     def _best_match(
-        self, pts: NDArray[np.float64]
+        self, pts: NDArray[np.float64], label: str
     ) -> tuple[int | None, NDArray[np.float64] | None]:
+        cfg = self.config
         cands = self._near_boxes(pts.min(axis=0), pts.max(axis=0))
-        best, best_share, best_d = None, self.config.merge_overlap, None
+        best, best_share, best_d = None, cfg.merge_overlap, None
         for c in cands:
-            share, d = self._overlap(pts, self._tracks[int(c)])
-            if share >= best_share:
-                best, best_share, best_d = int(c), share, d
+            t = self._tracks[int(c)]
+            share, d = self._overlap(pts, t)
+            if share < best_share:
+                continue
+            if (
+                cfg.label_guard
+                and t.label() != label
+                and self._share_near(t.points, pts) < cfg.merge_overlap
+            ):
+                continue  # e.g. a mug on a table: only the mug overlaps the table
+            best, best_share, best_d = int(c), share, d
         return best, best_d
 
     def _add_novel_points(
@@ -746,7 +769,12 @@ class ObjectLayer:
                     continue
                 b = self._tracks[b_id]
                 small, large = (a, b) if a.points.shape[0] <= b.points.shape[0] else (b, a)
-                if self._overlap(small.points, large)[0] >= self.config.merge_overlap:
+                thr = self.config.merge_overlap
+                if self._overlap(small.points, large)[0] >= thr and (
+                    not self.config.label_guard
+                    or small.label() == large.label()
+                    or self._overlap(large.points, small)[0] >= thr
+                ):
                     keep, gone = (a, b) if a_id < b_id else (b, a)
                     self._absorb(keep, gone)
                     out.append((keep.id, gone.id))
