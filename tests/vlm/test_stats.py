@@ -1,0 +1,80 @@
+"""The shipped co-occurrence statistics and the script that builds them."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from importlib import resources
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from strive.vlm import CooccurrenceStats, normalize_label
+
+TARGETS = ["bed", "chair", "plant", "sofa", "toilet", "tv_monitor"]
+
+
+@pytest.fixture(scope="module")
+def stats() -> CooccurrenceStats:
+    return CooccurrenceStats.load()
+
+
+def test_shipped_file_is_small_and_covers_targets(stats: CooccurrenceStats) -> None:
+    ref = resources.files("strive.vlm").joinpath("data", "cooccurrence.json")
+    assert len(ref.read_bytes()) < 200_000
+    assert set(stats.room_types) == {"Bathroom", "Bedroom", "Kitchen", "LivingRoom"}
+    for t in TARGETS:
+        assert stats.knows(t)
+
+
+@pytest.mark.parametrize(
+    ("target", "labels"),
+    [
+        ("toilet", ["bathtub", "towel holder"]),
+        ("bed", ["dresser", "alarm clock"]),
+        ("sofa", ["tv stand", "coffee table"]),
+    ],
+)
+def test_context_raises_the_right_target(
+    stats: CooccurrenceStats, target: str, labels: list[str]
+) -> None:
+    assert stats.target_probability(target, labels) > 0.5 > stats.target_probability(target, [])
+
+
+@given(st.lists(st.text(max_size=12), max_size=8))
+def test_probability_bounded_and_unknown_labels_ignored(labels: list[str]) -> None:
+    s = CooccurrenceStats.load()
+    p = s.target_probability("bed", labels)
+    assert 0.0 <= p <= 1.0
+    known = [lab for lab in labels if s.knows(lab)]
+    assert p == pytest.approx(s.target_probability("bed", known))
+
+
+def test_posterior_sums_to_one(stats: CooccurrenceStats) -> None:
+    post = stats.room_type_posterior(["fridge", "stove burner", "never seen"])
+    assert sum(post.values()) == pytest.approx(1.0)
+    assert max(post, key=post.__getitem__) == "Kitchen"
+
+
+def test_unknown_target_gets_half(stats: CooccurrenceStats) -> None:
+    assert stats.target_probability("spaceship", ["fridge"]) == 0.5
+
+
+def test_normalize() -> None:
+    assert normalize_label("TV_Monitor") == normalize_label("tv monitor") == "tv monitor"
+
+
+def test_build_script_reproduces_the_shipped_file(procthor_dir: Path, repo_root: Path) -> None:
+    script = repo_root / "scripts" / "build_cooccurrence.py"
+    spec = importlib.util.spec_from_file_location("build_cooccurrence", script)
+    assert spec is not None
+    assert spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    built = mod.build(procthor_dir, min_rooms=3)
+    shipped = json.loads(
+        resources.files("strive.vlm").joinpath("data", "cooccurrence.json").read_text("utf-8")
+    )
+    assert built == shipped
