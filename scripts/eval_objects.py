@@ -25,9 +25,9 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
-import math
 import os
 import sys
 import time
@@ -47,26 +47,24 @@ DEFAULT_HOUSES = SHARED / "data" / "procthor" / "houses" / "procthor-multiroom.j
 
 
 class InstanceMaskDetector:
-    """Stand-in perfect detector: one mask per visible instance from the renderer's ids.
+    """Stand-in perfect detector: one mask per visible instance from the rendered ids.
 
     Used only when :mod:`strive.sim` has no ``SimDetector``; the report says so.
     """
 
-    def __init__(self, renderer: Any, *, min_area_px: int = 50) -> None:
-        self.renderer = renderer
+    def __init__(self, house: Any, *, min_area_px: int = 50) -> None:
+        self.labels = {o.instance_id: o.label for o in house.objects}
         self.min_area_px = min_area_px
-        self.ids: NDArray[np.int32] | None = None
 
     def detect(self, observation: Any, *, vocabulary: Sequence[str]) -> list[Any]:
         from strive.protocols import Detection
 
-        assert self.ids is not None
+        frame_ids: NDArray[np.int32] = observation.instance_ids
         out = []
-        labels = {o.instance_id: o.label for o in self.renderer.house.objects}
-        ids, counts = np.unique(self.ids[self.ids > 0], return_counts=True)
+        ids, counts = np.unique(frame_ids[frame_ids > 0], return_counts=True)
         for i, n in zip(ids.tolist(), counts.tolist(), strict=True):
-            if n >= self.min_area_px and labels[i] in vocabulary:
-                out.append(Detection(mask=self.ids == i, label=labels[i], confidence=1.0))
+            if n >= self.min_area_px and self.labels[i] in vocabulary:
+                out.append(Detection(mask=frame_ids == i, label=self.labels[i], confidence=1.0))
         return out
 
 
@@ -100,7 +98,7 @@ def walk_positions(
     return out
 
 
-def _make_detector(profile: str, renderer: Any, seed: int) -> tuple[Any, str]:
+def _make_detector(profile: str, house: Any, seed: int) -> tuple[Any, str]:
     """The simulator's detector for ``profile``, or the stand-in when it does not exist."""
     try:
         from strive.sim import SimDetector  # type: ignore[attr-defined]
@@ -109,21 +107,21 @@ def _make_detector(profile: str, renderer: Any, seed: int) -> tuple[Any, str]:
             raise SystemExit(
                 f"strive.sim has no SimDetector yet; profile {profile!r} needs it"
             ) from None
-        return InstanceMaskDetector(renderer), "stand-in (renderer instance ids)"
+        return InstanceMaskDetector(house), "stand-in (rendered instance ids)"
     rng = np.random.default_rng(seed)
-    return SimDetector(renderer, profile=profile, rng=rng), f"SimDetector({profile})"
+    return SimDetector(house, profile=profile, rng=rng), f"SimDetector({profile})"
 
 
 def evaluate_house(house: Any, profile: str, *, per_room: int, seed: int) -> dict[str, Any]:
     """Run the look-around walk in one house and score the layer."""
-    from strive.core import Observation, Pose3D
     from strive.layers.objects import ObjectLayer
     from strive.sim.render import Renderer
+    from strive.sim.robot import SimRobot
     from strive.sim.world import ground_truth_map
 
     renderer = Renderer(house)
     gt = ground_truth_map(house)
-    detector, detector_name = _make_detector(profile, renderer, seed)
+    detector, detector_name = _make_detector(profile, house, seed)
     vocabulary = sorted({o.label for o in house.objects})
     layer = ObjectLayer()
     node_px: dict[int, dict[int, int]] = defaultdict(lambda: defaultdict(int))
@@ -132,25 +130,19 @@ def evaluate_house(house: Any, profile: str, *, per_room: int, seed: int) -> dic
     t_integrate = 0.0
     positions = walk_positions(house, gt, per_room=per_room)
     for x, y in positions:
+        robot = SimRobot(house, start_xy=(x, y), start_yaw_rad=0.0, gt_map=gt, renderer=renderer)
         for k in range(12):
-            pose = Pose3D.camera_from_base(x, y, k * math.pi / 6)
-            frame = renderer.render(pose)
-            depth = frame.depth.astype(np.float32)
-            obs = Observation(
-                rgb=frame.rgb,
-                depth=depth,
-                camera2world=pose,
-                intrinsics=renderer.intrinsics,
-                step=step,
-            )
-            if isinstance(detector, InstanceMaskDetector):
-                detector.ids = frame.instance_ids
+            if k:
+                robot.act("turn_left")
+            sim_obs = robot.observe()
+            # re-number the steps across the walk's positions
+            obs = dataclasses.replace(sim_obs, step=step)
             dets = list(detector.detect(obs, vocabulary=vocabulary))
             t0 = time.perf_counter()
             update = layer.integrate(obs, dets)
             t_integrate += time.perf_counter() - t0
             for det, node in zip(dets, update.assignments, strict=True):
-                ids = frame.instance_ids[det.mask]
+                ids = obs.instance_ids[det.mask]
                 vals, counts = np.unique(ids, return_counts=True)
                 inst = int(vals[int(np.argmax(counts))])
                 if inst > 0:
