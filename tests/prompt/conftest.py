@@ -1,14 +1,8 @@
-"""Fixtures of the prompt tests."""
+"""Fixtures of the prompt tests (the scene itself lives in ``prompt_scenes.py``)."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
 from prompt_scenes import make_context, make_graph
 
 from strive.core import SceneGraph

@@ -22,6 +22,11 @@ from typing import Any, Literal
 
 Wire = Literal["openai", "gemini"]
 
+#: Default reply of the servers: a valid next-room answer.
+ROOM_REPLY = '{"steps": "think", "final_answer": 1, "reason": "bedroom things"}'
+#: The API key the tests set; it must never appear in logs, errors or files.
+SECRET = "sk-test-SECRET-0123456789abcdef"
+
 
 class FakeServer:
     def __init__(self, wire: Wire, *, default_text: str, model: str = "fake-model-001") -> None:

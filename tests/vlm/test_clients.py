@@ -6,14 +6,14 @@ import base64
 import json
 import logging
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fake_servers import FakeServer
-from prompt_scenes import DISTANCES, make_context, make_graph
+from fake_servers import ROOM_REPLY, SECRET, FakeServer, Wire, serve
+from vlm_scenes import DISTANCES, make_context, make_graph
 
-from conftest import SECRET
 from strive.core import ConfigurationError, VLMError, VLMTimeoutError
 from strive.prompt import next_room_request
 from strive.protocols import VLMRequest
@@ -25,6 +25,19 @@ from strive.vlm import (
     verify_target,
 )
 from strive.vlm.clients import _Client
+
+
+@pytest.fixture(params=["openai", "gemini"])
+def wire(request: pytest.FixtureRequest) -> Wire:
+    value: Wire = request.param
+    return value
+
+
+@pytest.fixture
+def server(wire: Wire) -> Iterator[FakeServer]:
+    with serve(wire, default_text=ROOM_REPLY) as s:
+        yield s
+
 
 ENV = {"openai": "STRIVE_TEST_OPENAI_KEY", "gemini": "STRIVE_TEST_GEMINI_KEY"}
 

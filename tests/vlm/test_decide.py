@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from prompt_scenes import DISTANCES, make_context, make_graph
+from vlm_scenes import DISTANCES, make_context, make_graph
 
 from strive.core import InputError, RoomNode, SceneGraph, VLMError, VLMTimeoutError
 from strive.protocols import VLMRequest, VLMResponse

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from prompt_scenes import DISTANCES, make_context, make_graph
+from vlm_scenes import DISTANCES, make_context, make_graph
 
 from strive.core import (
     FileFormatError,
