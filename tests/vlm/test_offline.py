@@ -239,3 +239,13 @@ def test_verification_text_is_all_it_needs(reasoner: OfflineReasoner) -> None:
         object_id=1,
     )
     assert reasoner.complete(VLMRequest(system="?", user=req.user)).parsed["is_target"] is False
+
+
+def test_answers_synthesised_house_graphs_without_fallback(reasoner: OfflineReasoner) -> None:
+    from strive.bench.prompt import synthesise_graphs
+
+    graphs, _ = synthesise_graphs(6, rng=np.random.default_rng(1))
+    for graph, ctx, dist in graphs:
+        d = choose_next_room(reasoner, graph, ctx, room_distances=dist)
+        assert not d.fallback_used
+        assert not graph.room(int(d.choice)).explored
