@@ -101,7 +101,7 @@ def walk_positions(
 def _make_detector(profile: str, house: Any, seed: int) -> tuple[Any, str]:
     """The simulator's detector for ``profile``, or the stand-in when it does not exist."""
     try:
-        from strive.sim import SimDetector  # type: ignore[attr-defined]
+        from strive.sim.detector import SimDetector
     except ImportError:
         if profile != "perfect":
             raise SystemExit(
@@ -112,7 +112,9 @@ def _make_detector(profile: str, house: Any, seed: int) -> tuple[Any, str]:
     return SimDetector(house, profile=profile, rng=rng), f"SimDetector({profile})"
 
 
-def evaluate_house(house: Any, profile: str, *, per_room: int, seed: int) -> dict[str, Any]:
+def evaluate_house(
+    house: Any, profile: str, *, per_room: int, seed: int, config: Any = None
+) -> dict[str, Any]:
     """Run the look-around walk in one house and score the layer."""
     from strive.layers.objects import ObjectLayer
     from strive.sim.render import Renderer
@@ -122,8 +124,8 @@ def evaluate_house(house: Any, profile: str, *, per_room: int, seed: int) -> dic
     renderer = Renderer(house)
     gt = ground_truth_map(house)
     detector, detector_name = _make_detector(profile, house, seed)
-    vocabulary = sorted({o.label for o in house.objects})
-    layer = ObjectLayer()
+    vocabulary = list(getattr(detector, "vocabulary", sorted({o.label for o in house.objects})))
+    layer = ObjectLayer(config)
     node_px: dict[int, dict[int, int]] = defaultdict(lambda: defaultdict(int))
     detected: set[int] = set()
     step = 0
@@ -218,17 +220,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--detector", nargs="+", default=["perfect", "realistic"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", type=Path, default=None, help="write the summary here")
+    p.add_argument(
+        "--config", default="{}", help="ObjectConfig overrides as JSON, e.g. '{\"erode_px\": 2}'"
+    )
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if not args.houses.exists():
         sys.stderr.write(f"eval_objects: {args.houses} does not exist\n")
         return 2
+    from strive.layers.objects import ObjectConfig
+
+    config = ObjectConfig(**json.loads(args.config))
     houses = load_procthor_houses(args.houses, indices=list(range(args.n_houses)))
-    out: dict[str, Any] = {"houses_file": str(args.houses), "profiles": {}}
+    out: dict[str, Any] = {
+        "houses_file": str(args.houses),
+        "n_houses": len(houses),
+        "per_room": args.per_room,
+        "config": config.model_dump(),
+        "profiles": {},
+    }
     for profile in args.detector:
         rows = []
         for i, house in enumerate(houses):
-            rows.append(evaluate_house(house, profile, per_room=args.per_room, seed=args.seed + i))
+            rows.append(
+                evaluate_house(
+                    house, profile, per_room=args.per_room, seed=args.seed + i, config=config
+                )
+            )
             logger.info(
                 "%s %s: %d nodes, %d/%d found",
                 profile,

@@ -646,3 +646,36 @@ def test_small_objects_on_furniture_are_not_absorbed(label_guard: bool) -> None:
         assert [n.label for n in layer.nodes] == ["table", "vase"]
     else:  # the plain overlap rule lets the table swallow the vase
         assert up.assignments == (0, 0)
+
+
+@pytest.mark.parametrize("contain_share", [0.9, 2.0])
+def test_a_sliver_inside_a_nodes_box_merges_into_it(contain_share: float) -> None:
+    layer = ObjectLayer(ObjectConfig(contain_share=contain_share))
+    # from the front-left: the node's box spans the whole box (front and +y side faces)
+    obs, ids = _render([BOX, WALL], 1.5, 2.0, -0.927, step=0)
+    layer.integrate(obs, [Detection(mask=ids == 0, label="box", confidence=0.9)])
+    # a sliver of the -y side face, far from every point seen so far
+    side, ids2 = _render([BOX], 3.25, -2.5, math.pi / 2, step=1)
+    with np.errstate(invalid="ignore"):
+        p = _world_points(side)
+    sliver = (ids2 == 0) & (p[..., 0] > 3.1) & (p[..., 0] < 3.4) & (p[..., 2] < 0.4)
+    up = layer.integrate(side, [Detection(mask=sliver, label="box", confidence=0.9)])
+    if contain_share <= 1.0:
+        assert up.merged == ((0, 1),)
+        assert len(layer) == 1
+        assert up.assignments == (0,)
+    else:  # containment disabled: the sliver overlaps no point of the node
+        assert up.created == (1,)
+        assert len(layer) == 2
+
+
+def test_floor_bleed_is_dropped() -> None:
+    import cv2
+
+    obs, ids = _render([BOX], 0.0, 0.0, 0.0)
+    mask = cv2.dilate((ids == 0).astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
+    det = Detection(mask=mask, label="box", confidence=0.9)
+    kept = instance_points(obs, det, config=ObjectConfig(erode_px=0))
+    assert kept[:, 2].min() >= 0.02
+    raw = instance_points(obs, det, config=ObjectConfig(erode_px=0, min_height_m=None))
+    assert raw[:, 2].min() < 0.01  # the floor around the base is in the mask

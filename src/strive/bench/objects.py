@@ -9,6 +9,7 @@ frame again, so all 20 detections merge into existing nodes (the common case in 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,8 @@ def synthetic_frame(
     x: float, y: float, yaw_rad: float, *, step: int = 0, n_detections: int = 20
 ) -> tuple[Observation, list[Detection]]:
     """A frame seeing ``n_detections`` boxes (1.5–3.4 m away) in front of a wall at 4.5 m.
+
+    The camera is 2.5 m high so that every box lies above the floor.
 
     Parameters
     ----------
@@ -58,7 +61,7 @@ def synthetic_frame(
     obs = Observation(
         rgb=np.zeros((HEIGHT, WIDTH, 3), dtype=np.uint8),
         depth=depth,
-        camera2world=Pose3D.camera_from_base(x, y, yaw_rad),
+        camera2world=Pose3D.camera_from_base(x, y, yaw_rad, height_m=2.5),
         intrinsics=cam,
         step=step,
     )
@@ -75,9 +78,17 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         layer.integrate(obs, dets)
     n_objects = len(layer)
     obs, dets = frames[0]
-    timing = measure(lambda: layer.integrate(obs, dets), repeat=10 if quick else 60, warmup=2)
+    repeat = 10 if quick else 60
+    timing = measure(lambda: layer.integrate(obs, dets), repeat=repeat, warmup=2)
+    # CPU time of the same call: on a shared machine wall time includes waiting for a core.
+    cpu = np.empty(repeat)
+    for i in range(repeat):
+        t0 = time.process_time()
+        layer.integrate(obs, dets)
+        cpu[i] = (time.process_time() - t0) * 1e3
     return {
         **timing,
+        "cpu_median_ms": float(np.median(cpu)),
         "objects": n_objects,
         "detections": len(dets),
         "frame": f"{WIDTH}x{HEIGHT}",

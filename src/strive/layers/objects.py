@@ -110,6 +110,19 @@ class ObjectConfig(FrozenModel):
         :attr:`ObjectUpdate.skipped_few_points`).
     remerge : bool
         After each frame, merge nodes touched in the frame with nodes they now overlap.
+    contain_share : float
+        Node merge by containment: two nodes with the same winning label also merge when this
+        share of the smaller one's points lies inside the larger one's box grown by
+        ``merge_radius_m`` (a sliver seen from a new side, inside the object's box, overlaps
+        too few points). A value above 1 disables it.
+    min_height_m : float or None
+        Points lower than this above the floor (z = 0) are dropped: masks bleed onto the floor
+        around an object's base, and the floor is never part of an object (a flat rug is
+        lost; pass ``None`` to keep everything).
+    box_trim : float
+        The node's box (``position`` = its centre, ``size``) spans the ``box_trim`` to
+        ``1 - box_trim`` quantiles of its points per axis (0 = min/max), which makes the
+        centre robust to a few stray points.
     label_guard : bool
         When the instance's label differs from the node's winning label, also require the
         reverse overlap (share of the node's points near the instance) to reach
@@ -132,6 +145,9 @@ class ObjectConfig(FrozenModel):
     min_points: int = Field(default=3, ge=1)
     remerge: bool = True
     label_guard: bool = True
+    min_height_m: float | None = 0.02
+    contain_share: float = Field(default=0.9, gt=0.0)
+    box_trim: float = Field(default=0.0, ge=0.0, lt=0.5)
 
     @model_validator(mode="after")
     def _depth_range(self) -> ObjectConfig:
@@ -358,6 +374,8 @@ def _instance_points(
         keep = _main_cluster_mask(pts, cfg.cluster_cell_m)
     else:
         keep = _depth_gap_mask(z, cfg.cluster_gap_m)
+    if cfg.min_height_m is not None:
+        keep &= pts[:, 2] >= cfg.min_height_m
     main = pts[keep]
     cent, _ = _voxel_downsample(main, cfg.voxel_m, np.ones(main.shape[0]))
     return cent, True
@@ -442,10 +460,13 @@ class _Track:
         # Highest vote; ties go to the alphabetically first label (deterministic).
         return min(self.votes, key=lambda k: (-self.votes[k], k))
 
-    def to_node(self) -> ObjectNode:
+    def to_node(self, trim: float = 0.0) -> ObjectNode:
         if self.node is None:
-            lo = self.points.min(axis=0)
-            hi = self.points.max(axis=0)
+            if trim > 0.0 and self.points.shape[0] >= 20:
+                lo, hi = np.quantile(self.points, [trim, 1.0 - trim], axis=0)
+            else:
+                lo = self.points.min(axis=0)
+                hi = self.points.max(axis=0)
             label = self.label()
             conf = self.conf_sum[label] / self.conf_n[label]
             self.node = ObjectNode(
@@ -500,14 +521,14 @@ class ObjectLayer:
     @property
     def nodes(self) -> tuple[ObjectNode, ...]:
         """All current nodes, sorted by id."""
-        return tuple(self._tracks[i].to_node() for i in sorted(self._tracks))
+        return tuple(self._tracks[i].to_node(self.config.box_trim) for i in sorted(self._tracks))
 
     def __len__(self) -> int:
         return len(self._tracks)
 
     def node(self, node_id: int) -> ObjectNode:
         """The node ``node_id`` (an id absorbed by a merge raises; see :meth:`resolve`)."""
-        return self._track(node_id).to_node()
+        return self._track(node_id).to_node(self.config.box_trim)
 
     def points(self, node_id: int) -> NDArray[np.float64]:
         """A copy of the node's stored points, shape ``(N, 3)``, world metres."""
@@ -549,7 +570,7 @@ class ObjectLayer:
         if not t.rejected:
             t.rejected = True
             t.node = None
-        return t.to_node()
+        return t.to_node(self.config.box_trim)
 
     def integrate(self, observation: Observation, detections: Sequence[Any]) -> ObjectUpdate:
         """Fuse the detections of one frame into the layer.
@@ -754,6 +775,18 @@ class ObjectLayer:
         self._lo[gone.id] = np.inf
         self._hi[gone.id] = -np.inf
 
+    def _contained(self, small: _Track, large: _Track) -> bool:
+        """Whether ``contain_share`` of ``small``'s points lie in ``large``'s grown box."""
+        share = self.config.contain_share
+        if share > 1.0:
+            return False
+        r = self.config.merge_radius_m
+        inside = np.all(
+            (small.points >= self._lo[large.id] - r) & (small.points <= self._hi[large.id] + r),
+            axis=1,
+        )
+        return bool(np.count_nonzero(inside) >= share * small.points.shape[0])
+
     def _remerge(self, touched: set[int]) -> list[tuple[int, int]]:
         """Merge touched nodes with any node they now overlap (smaller into larger share)."""
         out: list[tuple[int, int]] = []
@@ -770,11 +803,15 @@ class ObjectLayer:
                 b = self._tracks[b_id]
                 small, large = (a, b) if a.points.shape[0] <= b.points.shape[0] else (b, a)
                 thr = self.config.merge_overlap
-                if self._overlap(small.points, large)[0] >= thr and (
-                    not self.config.label_guard
-                    or small.label() == large.label()
-                    or self._overlap(large.points, small)[0] >= thr
-                ):
+                same = small.label() == large.label()
+                if (
+                    self._overlap(small.points, large)[0] >= thr
+                    and (
+                        not self.config.label_guard
+                        or same
+                        or self._overlap(large.points, small)[0] >= thr
+                    )
+                ) or (same and self._contained(small, large)):
                     keep, gone = (a, b) if a_id < b_id else (b, a)
                     self._absorb(keep, gone)
                     out.append((keep.id, gone.id))
