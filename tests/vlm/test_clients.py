@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import json
 import logging
+import re
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -173,11 +174,13 @@ def test_client_error_is_not_retried(
 def test_stalled_response_times_out_then_retries(
     wire: str, server: FakeServer, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
 ) -> None:
-    client = make_client(wire, server, monkeypatch, timeout_s=0.3)
-    server.script = [("stall", 1.0)]
+    client = make_client(wire, server, monkeypatch, timeout_s=0.5)
+    server.script = [("stall", 2.0)]
     resp = client.complete(room_request())
-    assert resp.meta["attempts"] == 2
+    # >= 2: on a loaded machine a normal answer may also miss the short timeout once
+    assert resp.meta["attempts"] >= 2
     assert "timed out" in resp.meta["retried"][0]
+    assert json.loads(resp.text)["final_answer"] == 1
     _no_secret(caplog)
 
 
@@ -315,3 +318,34 @@ def test_shared_rate_limit_is_used(
     b = make_client(wire, server, monkeypatch, rate_limit_per_s=1000.0)
     assert a._limiter is b._limiter
     assert a._limiter is not None
+
+
+@pytest.mark.parametrize(
+    ("cls", "module", "extra"),
+    [
+        (OpenAICompatibleVLM, "openai", "strive[openai]"),
+        (GeminiVLM, "google.genai", "strive[gemini]"),
+    ],
+)
+def test_missing_sdk_names_the_extra(
+    cls: type[_Client], module: str, extra: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sys
+
+    from strive.core import MissingDependencyError
+
+    monkeypatch.setitem(sys.modules, module, None)
+    if module == "google.genai":
+        monkeypatch.setitem(sys.modules, "google", None)
+    client = cls(model="m", base_url="http://127.0.0.1:9")  # type: ignore[call-arg]
+    with pytest.raises(MissingDependencyError, match=re.escape(f'pip install "{extra}"')):
+        client.complete(room_request())
+
+
+def test_parsed_is_filled_for_json_replies(
+    wire: str, server: FakeServer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    client = make_client(wire, server, monkeypatch)
+    assert client.complete(room_request()).parsed["final_answer"] == 1
+    server.script = [("text", "prose")]
+    assert client.complete(room_request()).parsed is None

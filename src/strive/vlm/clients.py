@@ -203,6 +203,15 @@ class _Failure:
         return self.status is not None and (self.status in RETRY_STATUSES or self.status >= 500)
 
 
+def _json_or_none(text: str) -> Any:
+    """The reply decoded as JSON when it is exactly JSON, else ``None`` (parsing is lenient
+    later, in :func:`strive.prompt.parse_reply`)."""
+    try:
+        return json.loads(text)
+    except (json.JSONDecodeError, TypeError):
+        return None
+
+
 class _Malformed(Exception):
     """The server answered 2xx with a body we cannot use."""
 
@@ -344,6 +353,7 @@ class _Client:
             if hit is not None:
                 return VLMResponse(
                     text=hit["text"],
+                    parsed=_json_or_none(hit["text"]),
                     prompt_tokens=int(hit.get("prompt_tokens", 0)),
                     completion_tokens=int(hit.get("completion_tokens", 0)),
                     latency_s=0.0,
@@ -422,6 +432,7 @@ class _Client:
             )
         return VLMResponse(
             text=reply.text,
+            parsed=_json_or_none(reply.text),
             prompt_tokens=int(prompt_tokens),
             completion_tokens=int(completion_tokens),
             latency_s=latency,
