@@ -15,6 +15,8 @@ from strive.geometry import cell_to_world, world_to_cell
 from strive.mapping import MapConfig, OccupancyMap
 
 CAM = CameraIntrinsics.from_hfov(width=160, height=120, hfov_rad=math.radians(79.0))
+#: the small test camera needs every pixel for 5 cm wall bins at 4 m
+CFG = MapConfig(pixel_stride=1)
 
 
 def _obs(depth: np.ndarray, pose: Pose3D, cam: CameraIntrinsics = CAM) -> Observation:
@@ -37,7 +39,7 @@ def _cell(m: OccupancyMap, x: float, y: float) -> tuple[int, int]:
 
 
 def test_wall_and_box_are_obstacles_and_floor_before_them_is_free() -> None:
-    m = OccupancyMap()
+    m = OccupancyMap(CFG)
     m.integrate(_room_obs())
     # the far wall at x = 4 is an obstacle with full wall evidence
     assert m.obstacle[_cell(m, 4.02, -1.0)]
@@ -56,7 +58,7 @@ def test_wall_and_box_are_obstacles_and_floor_before_them_is_free() -> None:
 
 
 def test_frontier_cells_border_unknown_and_are_traversable() -> None:
-    m = OccupancyMap()
+    m = OccupancyMap(CFG)
     m.integrate(_room_obs())
     f = m.frontier
     assert f.any()
@@ -68,7 +70,7 @@ def test_frontier_cells_border_unknown_and_are_traversable() -> None:
 
 
 def test_growth_keeps_evidence_in_world_coordinates() -> None:
-    m = OccupancyMap(initial_size_m=4.0)
+    m = OccupancyMap(CFG, initial_size_m=4.0)
     m.integrate(_room_obs())
     before = m.spec
     wall_xy = (4.02, -1.0)
@@ -86,13 +88,13 @@ def test_growth_keeps_evidence_in_world_coordinates() -> None:
 def test_integrate_does_not_modify_the_frame() -> None:
     obs = _room_obs()
     depth_before = obs.depth.copy()
-    OccupancyMap().integrate(obs)
+    OccupancyMap(CFG).integrate(obs)
     np.testing.assert_array_equal(obs.depth, depth_before)
 
 
 def test_invalid_observation_type_is_rejected() -> None:
     with pytest.raises(InputTypeError, match="observation must be an Observation"):
-        OccupancyMap().integrate("frame")  # type: ignore[arg-type]
+        OccupancyMap(CFG).integrate("frame")  # type: ignore[arg-type]
 
 
 def test_config_rejects_inverted_bands() -> None:
@@ -102,7 +104,7 @@ def test_config_rejects_inverted_bands() -> None:
 
 def test_large_house_memory_is_bounded() -> None:
     """A 50 m x 50 m house at 0.05 m stays far below 300 MB of evidence grids."""
-    m = OccupancyMap(initial_size_m=50.0)
+    m = OccupancyMap(CFG, initial_size_m=50.0)
     assert m.spec.shape == (1000, 1000)
     assert m.nbytes() < 300e6
     # the derived grids add at most a few bytes per cell
@@ -127,9 +129,9 @@ def test_invalid_depth_never_reaches_the_map(bad: float, share: float, seed: int
     hit = rng.random(clean.shape) < share
     corrupt[hit] = bad
     pose = Pose3D.camera_from_base(0.0, 0.0, 0.0)
-    m_clean = OccupancyMap()
+    m_clean = OccupancyMap(CFG)
     m_clean.integrate(_obs(np.where(hit, np.nan, clean), pose))
-    m_bad = OccupancyMap()
+    m_bad = OccupancyMap(CFG)
     m_bad.integrate(_obs(corrupt, pose))
     assert m_bad.spec == m_clean.spec
     np.testing.assert_array_equal(m_bad.obstacle_hits, m_clean.obstacle_hits)
@@ -146,7 +148,7 @@ def test_invalid_depth_never_reaches_the_map(bad: float, share: float, seed: int
     yaw=st.floats(-math.pi, math.pi),
 )
 def test_frontiers_always_border_unknown(x: float, y: float, yaw: float) -> None:
-    m = OccupancyMap(initial_size_m=6.0)
+    m = OccupancyMap(CFG, initial_size_m=6.0)
     m.integrate(_room_obs(x, y, yaw))
     m.integrate(_room_obs(x + 0.5, y, yaw + 0.7))
     unknown = ~np.pad(m.observed, 1, constant_values=False)
@@ -160,7 +162,7 @@ def test_frontiers_always_border_unknown(x: float, y: float, yaw: float) -> None
 
 
 def test_frontier_clusters_cover_frontier_cells_outside_exclusion() -> None:
-    m = OccupancyMap()
+    m = OccupancyMap(CFG)
     m.integrate(_room_obs())
     clusters = m.frontier_clusters(min_cells=1, exclude_xy=(0.0, 0.0), exclude_radius_m=0.945)
     cells = np.concatenate([c.cells for c in clusters]) if clusters else np.zeros((0, 2), int)
@@ -170,3 +172,12 @@ def test_frontier_clusters_cover_frontier_cells_outside_exclusion() -> None:
     assert len({tuple(c) for c in cells}) == len(cells)
     sizes = [c.size for c in clusters]
     assert sizes == sorted(sizes, reverse=True)
+
+
+def test_pixel_stride_two_on_a_full_frame_keeps_wall_evidence() -> None:
+    cam = CameraIntrinsics.from_hfov(width=640, height=480, hfov_rad=math.radians(79.0))
+    depth = analytic_room_depth(cam)
+    m = OccupancyMap(MapConfig(pixel_stride=2))
+    m.integrate(_obs(depth, Pose3D.camera_from_base(0.0, 0.0, 0.0), cam))
+    assert m.wall_evidence[_cell(m, 4.02, -1.0)] > 0.9
+    assert m.traversable[_cell(m, 3.0, -1.0)]

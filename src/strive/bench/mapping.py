@@ -1,5 +1,8 @@
 """``strive bench mapping``: integrate one 640×480 depth frame into the 2.5-D map.
 
+The main entry uses the default :class:`~strive.mapping.MapConfig` (``pixel_stride=2``);
+``full_resolution`` repeats the measurement with every pixel (``pixel_stride=1``).
+
 The frame is an analytic room (floor, three walls and a box, camera 0.88 m above the floor)
 so the benchmark needs neither the simulator nor data files. The reference is plain numpy
 back-projection of the same frame (:func:`strive.geometry.depth_to_points`), measured in the
@@ -17,7 +20,7 @@ from numpy.typing import NDArray
 from strive.bench._timing import measure, with_reference
 from strive.core import CameraIntrinsics, Observation, Pose3D
 from strive.geometry import depth_to_points
-from strive.mapping import OccupancyMap
+from strive.mapping import MapConfig, OccupancyMap
 
 __all__ = ["analytic_room_depth", "run"]
 
@@ -69,17 +72,25 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         )
         for i in range(16)
     ]
-    m = OccupancyMap()
-    counter = {"i": 0}
 
-    def step() -> None:
-        m.integrate(frames[counter["i"] % len(frames)])
-        counter["i"] += 1
+    def timed(config: MapConfig) -> tuple[dict[str, Any], OccupancyMap]:
+        m = OccupancyMap(config)
+        counter = {"i": 0}
 
-    entry = measure(step, repeat=repeat, warmup=3)
+        def step() -> None:
+            m.integrate(frames[counter["i"] % len(frames)])
+            counter["i"] += 1
+
+        return measure(step, repeat=repeat, warmup=3), m
+
     pose = frames[0].camera2world
     ref = measure(lambda: depth_to_points(depth, cam, pose), repeat=repeat, warmup=3)
+    default = MapConfig()
+    entry, m = timed(default)
+    full, _ = timed(default.model_copy(update={"pixel_stride": 1}))
     out = with_reference(entry, ref)
+    out["pixel_stride"] = default.pixel_stride
+    out["full_resolution"] = with_reference(full, ref) | {"pixel_stride": 1}
     out.update(
         {
             "frame": "640x480",

@@ -37,7 +37,11 @@ def spl(*, success: bool, shortest_path_m: float, path_length_m: float) -> float
 
 
 def soft_spl(
-    *, shortest_path_m: float, path_length_m: float, start_distance_m: float, final_distance_m: float
+    *,
+    shortest_path_m: float,
+    path_length_m: float,
+    start_distance_m: float,
+    final_distance_m: float,
 ) -> float:
     """SoftSPL: SPL with S replaced by max(0, 1 − d_T / d_0) (no STOP needed)."""
     l = check_positive(shortest_path_m, "shortest_path_m", allow_zero=True)
@@ -72,7 +76,9 @@ def aggregate(records: Iterable[Mapping[str, Any]]) -> dict[str, float | int]:
         }
 
     def mean(key: str) -> float:
-        vals = [float(r[key]) for r in rows if r.get(key) is not None and math.isfinite(float(r[key]))]
+        vals = [
+            float(r[key]) for r in rows if r.get(key) is not None and math.isfinite(float(r[key]))
+        ]
         return sum(vals) / len(vals) if vals else 0.0
 
     return {

@@ -31,6 +31,9 @@ class MapConfig(FrozenModel):
         Points needed in a cell before it counts as an obstacle (filters speckle).
     floor_min_z_m : float
         Points lower than this are ignored (sensor noise below the floor, stairs down).
+    pixel_stride : int
+        Integrate every ``pixel_stride``-th row and column of a frame. At 2 (the default) a
+        640×480 frame still gives points 2.6 cm apart at 5 m, finer than the 5 cm cells.
     """
 
     resolution_m: float = Field(default=0.05, gt=0.0, le=1.0)
@@ -45,6 +48,7 @@ class MapConfig(FrozenModel):
     depth_max_m: float = Field(default=5.0, gt=0.0)
     min_obstacle_hits: int = Field(default=2, ge=1)
     floor_min_z_m: float = -0.3
+    pixel_stride: int = Field(default=2, ge=1, le=16)
 
     @model_validator(mode="after")
     def _check_bands(self) -> MapConfig:

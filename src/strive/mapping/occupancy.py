@@ -6,7 +6,7 @@
 >>> depth = np.full((48, 64), 2.975, dtype=np.float32)     # a wall 2.975 m ahead
 >>> obs = Observation(rgb=np.zeros((48, 64, 3), np.uint8), depth=depth,
 ...                   camera2world=Pose3D.camera_from_base(0.0, 0.0, 0.0), intrinsics=cam)
->>> m = OccupancyMap()
+>>> m = OccupancyMap(MapConfig(pixel_stride=1))   # every pixel of this tiny frame
 >>> update = m.integrate(obs)
 >>> from strive.geometry import world_to_cell
 >>> r, c = world_to_cell([[1.5, 0.0]], m.spec)[0]
@@ -67,12 +67,12 @@ class _RayCache:
         self.key: tuple[Any, ...] | None = None
         self.rays: NDArray[np.float32] = np.zeros((3, 0), np.float32)
 
-    def get(self, obs: Observation) -> NDArray[np.float32]:
+    def get(self, obs: Observation, stride: int) -> NDArray[np.float32]:
         k = obs.intrinsics
-        key = (k.width, k.height, k.fx, k.fy, k.cx, k.cy)
+        key = (k.width, k.height, k.fx, k.fy, k.cx, k.cy, stride)
         if key != self.key:
-            u = (np.arange(k.width, dtype=np.float64) - k.cx) / k.fx
-            v = (np.arange(k.height, dtype=np.float64) - k.cy) / k.fy
+            u = (np.arange(0, k.width, stride, dtype=np.float64) - k.cx) / k.fx
+            v = (np.arange(0, k.height, stride, dtype=np.float64) - k.cy) / k.fy
             uu, vv = np.meshgrid(u, v)
             self.rays = np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]).astype(np.float32)
             self.key = key
@@ -172,7 +172,8 @@ class OccupancyMap:
 
     @property
     def traversable(self) -> NDArray[np.bool_]:
-        """Free cells farther than ``agent_radius_m`` from every obstacle cell (read-only)."""
+        """Free cells whose distance to every obstacle cell's edge is at least
+        ``agent_radius_m`` (read-only)."""
         if "traversable" not in self._derived:
             import cv2
 
@@ -181,7 +182,9 @@ class OccupancyMap:
             if self.config.agent_radius_m > 0 and obstacle.any():
                 src = (~obstacle).astype(np.uint8)
                 dist = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-                clear = dist * self.config.resolution_m > self.config.agent_radius_m
+                # the nearest obstacle cell's edge (half a cell nearer than its centre) must be
+                # at least the agent radius away
+                clear = (dist - 0.5) * self.config.resolution_m >= self.config.agent_radius_m
                 self._derived["traversable"] = free & clear
             else:
                 self._derived["traversable"] = free.copy()
@@ -272,8 +275,10 @@ class OccupancyMap:
             )
         cfg = self.config
         pose = observation.camera2world
-        rays = self._rays.get(observation)
-        d = observation.depth.reshape(-1)
+        stride = cfg.pixel_stride
+        rays = self._rays.get(observation, stride)
+        depth = observation.depth
+        d = (depth[::stride, ::stride] if stride > 1 else depth).reshape(-1)
         with np.errstate(invalid="ignore"):
             valid = (d >= cfg.depth_min_m) & (d <= cfg.depth_max_m)
         rot = pose.rotation.astype(np.float32)
@@ -398,7 +403,8 @@ class OccupancyMap:
         if not low.any():
             return
         k = observation.intrinsics
-        bin_w = k.hfov_rad / max(8, k.width // 2)
+        # two sampled columns per azimuth bin, so that no bin between columns stays empty
+        bin_w = k.hfov_rad / max(8, k.width // (2 * self.config.pixel_stride))
         n_bins = int(math.ceil(2 * math.pi / bin_w))
         dx = px[low] - np.float32(cam_xy[0])
         dy = py[low] - np.float32(cam_xy[1])

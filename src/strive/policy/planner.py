@@ -39,7 +39,11 @@ __all__ = [
 
 
 def snap_to_traversable(
-    traversable: NDArray[np.bool_], spec: GridSpec, xy: tuple[float, float], *, max_distance_m: float = 0.6
+    traversable: NDArray[np.bool_],
+    spec: GridSpec,
+    xy: tuple[float, float],
+    *,
+    max_distance_m: float = 0.6,
 ) -> tuple[int, int] | None:
     """The traversable cell nearest to ``xy`` within ``max_distance_m``, or ``None``."""
     cell = world_to_cell([xy], spec)[0]
@@ -82,6 +86,7 @@ class DistanceField:
     source: tuple[int, int]
     _traversable: NDArray[np.bool_]
     _mcp: Any
+    _offset: tuple[int, int] = (0, 0)
 
     def distance_m(self, xy: tuple[float, float], *, snap_m: float = 0.6) -> float:
         """Path length to the traversable cell nearest ``xy`` (``inf`` when unreachable)."""
@@ -110,8 +115,9 @@ class DistanceField:
         cell = snap_to_traversable(self._traversable, self.spec, xy, max_distance_m=snap_m)
         if cell is None or not math.isfinite(self.lengths_m[cell]):
             raise NoPathError(f"no path from cell {self.source} to {xy}")
-        cells = np.asarray(self._mcp.traceback(cell), dtype=np.int64)
-        return cell_to_world(cells, self.spec)
+        r0, c0 = self._offset
+        cells = np.asarray(self._mcp.traceback((cell[0] - r0, cell[1] - c0)), dtype=np.int64)
+        return cell_to_world(cells + np.array([r0, c0]), self.spec)
 
 
 def distance_field(
@@ -121,7 +127,7 @@ def distance_field(
     *,
     blocked: NDArray[np.bool_] | None = None,
     clearance_cost: float = 1.0,
-    clearance_m: float = 0.25,
+    clearance_m: float = 0.3,
     snap_m: float = 0.6,
 ) -> DistanceField:
     """Cheapest-path lengths from ``source_xy`` over the traversable cells.
@@ -158,29 +164,43 @@ def distance_field(
 
     trav = check_array(traversable, "traversable", ndim=2, dtype=bool)
     if trav.shape != spec.shape:
-        raise InputError(f"traversable must have shape {spec.shape} to match spec; got {trav.shape}")
+        raise InputError(
+            f"traversable must have shape {spec.shape} to match spec; got {trav.shape}"
+        )
     check_positive(clearance_cost, "clearance_cost", allow_zero=True)
     if blocked is not None:
         trav = trav & ~check_array(blocked, "blocked", shape=spec.shape, dtype=bool)
     source = snap_to_traversable(trav, spec, source_xy, max_distance_m=snap_m)
     if source is None:
         raise NoPathError(f"no traversable cell within {snap_m} m of the source {source_xy}")
-    costs = np.where(trav, 1.0, np.inf)
+    # work on the bounding box of the traversable cells only (maps carry unknown margins)
+    rows = np.flatnonzero(trav.any(axis=1))
+    cols = np.flatnonzero(trav.any(axis=0))
+    r0, r1 = int(rows[0]), int(rows[-1]) + 1
+    c0, c1 = int(cols[0]), int(cols[-1]) + 1
+    sub = trav[r0:r1, c0:c1]
+    costs = np.where(sub, 1.0, np.inf)
     if clearance_cost > 0:
-        dist = cv2.distanceTransform(trav.astype(np.uint8), cv2.DIST_L2, 3) * spec.resolution_m
-        costs = np.where(trav & (dist < clearance_m), 1.0 + clearance_cost, costs)
+        dist = cv2.distanceTransform(sub.astype(np.uint8), cv2.DIST_L2, 3) * spec.resolution_m
+        costs = np.where(sub & (dist < clearance_m), 1.0 + clearance_cost, costs)
     mcp = MCP_Geometric(costs)
-    cum, _ = mcp.find_costs([source])
+    local_source = (source[0] - r0, source[1] - c0)
+    cum, _ = mcp.find_costs([local_source])
     if clearance_cost > 0:
-        # report geometric lengths: recompute on unit costs along the same tree is costly, so
-        # use a second unit-cost pass for lengths (paths stay those of the weighted field).
-        unit = MCP_Geometric(np.where(trav, 1.0, np.inf))
-        lengths, _ = unit.find_costs([source])
+        # paths follow the weighted costs; reported lengths are geometric (unit-cost pass)
+        unit = MCP_Geometric(np.where(sub, 1.0, np.inf))
+        lengths, _ = unit.find_costs([local_source])
     else:
         lengths = cum
-    lengths_m = np.asarray(lengths, dtype=np.float64) * spec.resolution_m
+    lengths_m = np.full(spec.shape, np.inf)
+    lengths_m[r0:r1, c0:c1] = np.asarray(lengths, dtype=np.float64) * spec.resolution_m
     return DistanceField(
-        spec=spec, lengths_m=lengths_m, source=source, _traversable=trav, _mcp=mcp
+        spec=spec,
+        lengths_m=lengths_m,
+        source=source,
+        _traversable=trav,
+        _mcp=mcp,
+        _offset=(r0, c0),
     )
 
 

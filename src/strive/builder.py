@@ -1,0 +1,228 @@
+"""One incremental update that composes the map and the three layers.
+
+``observation + detections -> updated SceneGraph``. The policy, notebooks and other navigation
+stacks all enter through :class:`SceneGraphBuilder`; each layer stays usable on its own
+(``builder.map``, ``builder.viewpoints``, ``builder.objects``, ``builder.rooms``).
+
+Per frame, :meth:`SceneGraphBuilder.integrate` fuses depth into the 2.5-D map and detections
+into the object layer (cheap). :meth:`SceneGraphBuilder.refresh` runs the viewpoint selection
+(Alg. 1) around the agent, re-segments rooms, classifies frontiers as true or inner and links
+the layers — the paper does this each time the agent reaches a viewpoint.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field
+
+from strive.core._model import FrozenModel
+from strive.core.errors import InputTypeError
+from strive.core.graph import SceneGraph
+from strive.core.observation import Observation
+from strive.geometry.grid import cells_in_bounds, world_to_cell
+from strive.layers.objects import ObjectConfig, ObjectLayer, ObjectUpdate, object_viewpoint_edges
+from strive.layers.rooms import RoomLayer, RoomParams, RoomSegmentation
+from strive.layers.viewpoints import ViewpointConfig, ViewpointLayer, ViewpointUpdate
+from strive.mapping import FrontierCluster, MapConfig, MapUpdate, OccupancyMap
+from strive.protocols import Detection
+
+__all__ = ["BuilderConfig", "FrameUpdate", "RefreshResult", "SceneGraphBuilder"]
+
+logger = logging.getLogger(__name__)
+
+
+class BuilderConfig(FrozenModel):
+    """Parameters of every part of the scene-graph builder (defaults: DESIGN.md §4).
+
+    Attributes
+    ----------
+    map, viewpoints, objects, rooms : configs
+        Per-layer parameters.
+    frontier_exclude_m : float
+        Frontier cells this close to the agent are ignored (0.945 m).
+    frontier_link_m : float
+        Frontier cells this close join one cluster (0.3 m).
+    min_frontier_cells : int
+        Smaller frontier clusters are ignored.
+    """
+
+    map: MapConfig = Field(default_factory=MapConfig)
+    viewpoints: ViewpointConfig = Field(default_factory=ViewpointConfig)
+    objects: ObjectConfig = Field(default_factory=ObjectConfig)
+    rooms: RoomParams = Field(default_factory=RoomParams)
+    frontier_exclude_m: float = Field(default=0.945, ge=0.0)
+    frontier_link_m: float = Field(default=0.3, ge=0.0)
+    min_frontier_cells: int = Field(default=3, ge=1)
+
+
+@dataclass(frozen=True)
+class FrameUpdate:
+    """What :meth:`SceneGraphBuilder.integrate` did with one frame."""
+
+    map: MapUpdate
+    objects: ObjectUpdate
+
+
+@dataclass(frozen=True, eq=False)
+class RefreshResult:
+    """What :meth:`SceneGraphBuilder.refresh` produced.
+
+    Attributes
+    ----------
+    graph : SceneGraph
+        The new scene graph.
+    viewpoints : ViewpointUpdate
+        The viewpoint layer's report.
+    rooms : RoomSegmentation
+        The room segmentation of the current map.
+    frontier_clusters : list of FrontierCluster
+        Frontier clusters of the current map (agent neighbourhood excluded).
+    true_clusters : ndarray of bool
+        Per cluster, whether it is a true frontier (room boundary) rather than an inner one.
+    """
+
+    graph: SceneGraph
+    viewpoints: ViewpointUpdate
+    rooms: RoomSegmentation
+    frontier_clusters: list[FrontierCluster]
+    true_clusters: NDArray[np.bool_]
+
+
+class SceneGraphBuilder:
+    """Builds the STRIVE scene graph incrementally from posed RGB-D frames and detections.
+
+    Parameters
+    ----------
+    config : BuilderConfig, optional
+        Parameters of the map and the layers.
+    center_xy : (float, float)
+        Where the map starts (it grows as needed).
+    """
+
+    def __init__(
+        self, config: BuilderConfig | None = None, *, center_xy: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        self.config = config if config is not None else BuilderConfig()
+        if not isinstance(self.config, BuilderConfig):
+            raise InputTypeError(f"config must be a BuilderConfig; got {type(config).__name__}")
+        self.map = OccupancyMap(self.config.map, center_xy=center_xy)
+        self.viewpoints = ViewpointLayer(self.config.viewpoints)
+        self.objects = ObjectLayer(self.config.objects)
+        self.rooms = RoomLayer(self.config.rooms)
+        self._graph = SceneGraph()
+        self._last: RefreshResult | None = None
+        self._step = 0
+
+    @property
+    def graph(self) -> SceneGraph:
+        """The scene graph of the latest :meth:`refresh`."""
+        return self._graph
+
+    @property
+    def last_refresh(self) -> RefreshResult | None:
+        """The latest :meth:`refresh` result, if any."""
+        return self._last
+
+    def integrate(
+        self, observation: Observation, detections: Sequence[Detection] = ()
+    ) -> FrameUpdate:
+        """Fuse one frame: depth into the map, detections into the object layer."""
+        if not isinstance(observation, Observation):
+            raise InputTypeError(
+                f"observation must be an Observation; got {type(observation).__name__}"
+            )
+        map_update = self.map.integrate(observation)
+        obj_update = self.objects.integrate(observation, list(detections))
+        self._step = max(self._step, observation.step)
+        return FrameUpdate(map=map_update, objects=obj_update)
+
+    def refresh(self, *, agent_xy: tuple[float, float], step: int | None = None) -> SceneGraph:
+        """Update viewpoints (Alg. 1 around ``agent_xy``), rooms and all edges; new graph."""
+        return self.refresh_full(agent_xy=agent_xy, step=step).graph
+
+    def refresh_full(
+        self, *, agent_xy: tuple[float, float], step: int | None = None
+    ) -> RefreshResult:
+        """Like :meth:`refresh`, returning every intermediate result."""
+        cfg = self.config
+        step = self._step if step is None else step
+        m = self.map
+        spec = m.spec
+        traversable = m.traversable
+        clusters = m.frontier_clusters(
+            exclude_xy=agent_xy,
+            exclude_radius_m=cfg.frontier_exclude_m,
+            link_distance_m=cfg.frontier_link_m,
+            min_cells=cfg.min_frontier_cells,
+        )
+        see_through = ~m.obstacle
+        vp_update = self.viewpoints.update(
+            traversable=traversable,
+            frontier_clusters=clusters,
+            spec=spec,
+            agent_xy=agent_xy,
+            step=step,
+            see_through=see_through,
+        )
+        seg = self.rooms.update(
+            wall_evidence=m.wall_evidence,
+            observed=m.observed,
+            obstacle=m.obstacle,
+            free=m.free,
+            spec=spec,
+        )
+        true_clusters = np.array(
+            [self.rooms.classify_frontier(c.points_xy) == "true" for c in clusters], dtype=bool
+        )
+        flags = self._true_frontier_flags(clusters, true_clusters)
+        self.viewpoints.set_true_frontier(flags)
+        vps = self.viewpoints.nodes
+        rooms, room_edges = self.rooms.nodes(vps, flags)
+        objects = self.objects.nodes
+        ov_edges = object_viewpoint_edges(
+            objects, vps, see_through, spec, cover_radius_m=cfg.viewpoints.cover_radius_m
+        )
+        graph = SceneGraph(
+            objects=tuple(sorted(objects, key=lambda n: n.id)),
+            viewpoints=tuple(sorted(vps, key=lambda n: n.id)),
+            rooms=tuple(sorted(rooms, key=lambda n: n.id)),
+            object_viewpoint_edges=ov_edges,
+            viewpoint_edges=self.viewpoints.edges,
+            room_viewpoint_edges=room_edges,
+            step=step,
+        )
+        self._graph = graph
+        self._last = RefreshResult(
+            graph=graph,
+            viewpoints=vp_update,
+            rooms=seg,
+            frontier_clusters=clusters,
+            true_clusters=true_clusters,
+        )
+        return self._last
+
+    def _true_frontier_flags(
+        self, clusters: Sequence[FrontierCluster], true_clusters: NDArray[np.bool_]
+    ) -> dict[int, bool]:
+        """Per viewpoint: does any frontier cell it owns belong to a true frontier cluster?"""
+        spec = self.map.spec
+        label = np.full(spec.shape, -1, dtype=np.int32)
+        for i, c in enumerate(clusters):
+            label[c.cells[:, 0], c.cells[:, 1]] = i
+        flags: dict[int, bool] = {}
+        for vp in self.viewpoints.nodes:
+            pts = self.viewpoints.frontier_points(vp.id)
+            if pts.shape[0] == 0:
+                flags[vp.id] = False
+                continue
+            cells = world_to_cell(pts, spec)
+            inside = cells_in_bounds(cells, spec)
+            ids = label[cells[inside, 0], cells[inside, 1]]
+            ids = ids[ids >= 0]
+            flags[vp.id] = bool(ids.size and true_clusters[np.unique(ids)].any())
+        return flags
