@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from strive.core import VLMResponseError
 from strive.prompt import (
@@ -101,3 +105,16 @@ def test_extract_rejects_non_text() -> None:
 def test_braces_inside_strings() -> None:
     text = 'Reply: {"reason": "a } brace", "final_answer": 2}'
     assert parse_reply(text, RoomChoiceReply).final_answer == 2
+
+
+@given(st.text(max_size=200))
+def test_any_text_parses_or_raises_the_documented_error(text: str) -> None:
+    for model in (RoomChoiceReply, EarlyStopReply, VerificationReply, ViewpointChoiceReply):
+        with contextlib.suppress(VLMResponseError):
+            parse_reply(text, model)
+
+
+@given(st.integers(-(10**6), 10**6), st.sampled_from(["{0}", '"{0}"', '"Room {0}"', "{0}.0"]))
+def test_integer_spellings(n: int, spelling: str) -> None:
+    text = '{"final_answer": ' + spelling.format(n) + "}"
+    assert parse_reply(text, RoomChoiceReply).final_answer == n

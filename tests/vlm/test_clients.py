@@ -349,3 +349,17 @@ def test_parsed_is_filled_for_json_replies(
     assert client.complete(room_request()).parsed["final_answer"] == 1
     server.script = [("text", "prose")]
     assert client.complete(room_request()).parsed is None
+
+
+def test_retry_after_header_forms() -> None:
+    import email.utils
+    import time
+
+    from strive.vlm.clients import _retry_after
+
+    assert _retry_after({"retry-after": "3"}) == 3.0
+    assert _retry_after({"Retry-After": "0.5"}) == 0.5
+    assert _retry_after({}) is None
+    assert _retry_after({"retry-after": "soon"}) is None
+    future = email.utils.formatdate(time.time() + 30, usegmt=True)
+    assert 25 <= (_retry_after({"retry-after": future}) or 0) <= 31
