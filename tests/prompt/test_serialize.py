@@ -167,3 +167,8 @@ def test_inputs_not_mutated(graph: SceneGraph, context: PromptContext) -> None:
     user_message(graph, context, room_distances=dist)
     assert graph.to_dict() == before
     assert dist == DISTANCES
+
+
+def test_non_numeric_distance(graph: SceneGraph) -> None:
+    with pytest.raises(InputError, match=r"room_distances\[1\] must be a number of metres"):
+        scene_json(graph, room_distances={1: "far"})  # type: ignore[dict-item]

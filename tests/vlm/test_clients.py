@@ -119,7 +119,10 @@ def test_ok_reply_records_model_and_tokens(
         assert headers["x-goog-api-key"] == SECRET
         body = req["body"]
         assert body["contents"][0]["parts"][0]["text"] == room_request().user
-        assert body["generationConfig"]["responseMimeType"] == "application/json"
+        config = body["generationConfig"]
+        assert config["responseMimeType"] == "application/json"
+        schema = config.get("responseJsonSchema") or config.get("response_json_schema")
+        assert schema["properties"]["final_answer"] == {"type": "integer"}  # enum dropped
     _no_secret(caplog, repr(client))
 
 

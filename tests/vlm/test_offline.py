@@ -249,3 +249,9 @@ def test_answers_synthesised_house_graphs_without_fallback(reasoner: OfflineReas
         d = choose_next_room(reasoner, graph, ctx, room_distances=dist)
         assert not d.fallback_used
         assert not graph.room(int(d.choice)).explored
+
+
+def test_malformed_scene_json_is_a_vlm_error(reasoner: OfflineReasoner) -> None:
+    bad = VLMRequest(system="?", user='Find the bed.\n{"rooms":[{"state":0}]}', purpose="next_room")
+    with pytest.raises(VLMResponseError, match="malformed next_room request JSON"):
+        reasoner.complete(bad)

@@ -71,7 +71,10 @@ def _check_distances(room_distances: Mapping[int, float]) -> dict[int, float]:
         )
     out: dict[int, float] = {}
     for k, v in room_distances.items():
-        d = float(v)
+        try:
+            d = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"room_distances[{k}] must be a number of metres; got {v!r}") from None
         if math.isnan(d) or d < 0:
             raise InputError(f"room_distances[{k}] must be >= 0 metres or inf; got {v!r}")
         out[int(k)] = d

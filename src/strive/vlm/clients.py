@@ -212,6 +212,19 @@ def _json_or_none(text: str) -> Any:
         return None
 
 
+def _without_integer_enums(schema: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of ``schema`` without ``enum`` on integer properties (Gemini's schema subset
+    only takes string enums); the answer is still checked after parsing."""
+    out: dict[str, Any] = {}
+    for k, v in schema.items():
+        if isinstance(v, Mapping):
+            v = _without_integer_enums(v)
+        out[k] = v
+    if out.get("type") == "integer":
+        out.pop("enum", None)
+    return out
+
+
 class _Malformed(Exception):
     """The server answered 2xx with a body we cannot use."""
 
@@ -661,7 +674,7 @@ class GeminiVLM(_Client):
         }
         if request.json_schema is not None and self.structured_output:
             config["response_mime_type"] = "application/json"
-            config["response_json_schema"] = dict(request.json_schema)
+            config["response_json_schema"] = _without_integer_enums(request.json_schema)
         resp = sdk.models.generate_content(
             model=self.model,
             contents=[types.Content(role="user", parts=parts)],

@@ -215,16 +215,23 @@ class OfflineReasoner:
         target = found.group(1)
         kind = self._kind(request)
         temperature = max(0.0, float(request.temperature))
-        if kind == "verify":
-            parsed = self._verify(target, _find_detection(request.user))
-        else:
-            scene = _Scene(_find_scene(request.user))
-            if kind == "early_stop":
-                parsed = self._early_stop(target, scene, request.user)
-            elif kind == "viewpoint":
-                parsed = self._viewpoint(target, scene, request.user, temperature)
+        try:
+            if kind == "verify":
+                parsed = self._verify(target, _find_detection(request.user))
             else:
-                parsed = self._next_room(target, scene, temperature)
+                scene = _Scene(_find_scene(request.user))
+                if kind == "early_stop":
+                    parsed = self._early_stop(target, scene, request.user)
+                elif kind == "viewpoint":
+                    parsed = self._viewpoint(target, scene, request.user, temperature)
+                else:
+                    parsed = self._next_room(target, scene, temperature)
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            if isinstance(exc, VLMResponseError):
+                raise
+            raise VLMResponseError(
+                f"offline reasoner: malformed {kind} request JSON ({type(exc).__name__}: {exc})"
+            ) from None
         text = json.dumps(parsed, ensure_ascii=True)
         prompt = estimate_tokens(request.system) + estimate_tokens(request.user)
         prompt += IMAGE_TOKENS * len(request.images)
