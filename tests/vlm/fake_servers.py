@@ -34,6 +34,7 @@ class FakeServer:
         self.default_text = default_text
         self.model = model
         self.script: list[tuple[Any, ...]] = []
+        self.send_usage = True
         self.requests: list[dict[str, Any]] = []
         self._lock = threading.Lock()
         server = self
@@ -72,6 +73,13 @@ class FakeServer:
         return root + "/v1" if self.wire == "openai" else root
 
     def _payload(self, text: str) -> dict[str, Any]:
+        body = self._full_payload(text)
+        if not self.send_usage:
+            body.pop("usage", None)
+            body.pop("usageMetadata", None)
+        return body
+
+    def _full_payload(self, text: str) -> dict[str, Any]:
         if self.wire == "openai":
             return {
                 "id": "chatcmpl-1",

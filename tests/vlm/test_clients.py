@@ -366,3 +366,17 @@ def test_retry_after_header_forms() -> None:
     assert _retry_after({"retry-after": "soon"}) is None
     future = email.utils.formatdate(time.time() + 30, usegmt=True)
     assert 25 <= (_retry_after({"retry-after": future}) or 0) <= 31
+
+
+def test_tokens_are_estimated_when_the_server_reports_none(
+    wire: str, server: FakeServer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from strive.vlm import estimate_tokens
+
+    server.send_usage = False
+    client = make_client(wire, server, monkeypatch)
+    req = room_request()
+    resp = client.complete(req)
+    assert resp.meta["estimated_tokens"] is True
+    assert resp.prompt_tokens == estimate_tokens(req.system + req.user)
+    assert resp.completion_tokens == estimate_tokens(resp.text)
