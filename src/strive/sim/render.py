@@ -52,6 +52,7 @@ __all__ = [
     "Renderer",
     "label_color",
     "render_boxes",
+    "shelf_board_tops",
 ]
 
 #: Types drawn as a top slab on four legs (floor visible underneath).
@@ -129,6 +130,17 @@ class RenderedFrame:
     instance_ids: NDArray[np.int32]
 
 
+def shelf_board_tops(z_bottom_m: float, height_m: float) -> list[float]:
+    """Heights of the top faces of a shelving unit's boards (bottom board to top board).
+
+    >>> shelf_board_tops(0.0, 1.6)
+    [0.03, 0.553333, 1.076667, 1.6]
+    """
+    th = 0.03
+    n = max(2, round(height_m / 0.5) + 1)
+    return [round(z_bottom_m + th + k * (height_m - th) / (n - 1), 6) for k in range(n)]
+
+
 def render_boxes(obj: SimObject) -> list[tuple[float, float, float, float, float, float, float]]:
     """The boxes that draw ``obj``: ``(cx, cy, yaw_rad, half_x, half_y, z_bottom, z_top)``.
 
@@ -163,10 +175,8 @@ def render_boxes(obj: SimObject) -> list[tuple[float, float, float, float, float
         for iy in (-1, 1):
             px, py = at(0.0, iy * (sy / 2 - th / 2))
             boxes.append((px, py, yaw, sx / 2, th / 2, z0, z1))  # sides
-        n = max(2, round(sz / 0.4) + 1)
-        for k in range(n):
-            zb = z0 + k * (sz - th) / (n - 1)
-            boxes.append((cx, cy, yaw, sx / 2, sy / 2, zb, zb + th))
+        for top_z in shelf_board_tops(z0, sz):
+            boxes.append((cx, cy, yaw, sx / 2, sy / 2, top_z - 0.03, top_z))
         return boxes
     return [(cx, cy, yaw, sx / 2, sy / 2, z0, z1)]
 

@@ -263,6 +263,7 @@ def geodesic_distance_field(
     ndarray of float64, shape ``gt.spec.shape``
         ``inf`` where unreachable (or when no source is traversable).
     """
+    from scipy.ndimage import binary_erosion
     from skimage.graph import MCP_Geometric
 
     arr = np.asarray(sources)
@@ -279,9 +280,15 @@ def geodesic_distance_field(
     out = np.full(gt.spec.shape, np.inf)
     if len(cells) == 0:
         return out
+    src = np.zeros(gt.spec.shape, dtype=bool)
+    src[cells[:, 0], cells[:, 1]] = True
+    # Every shortest path into a source region enters through its boundary, so only boundary
+    # cells need to seed the search (MCP's cost grows with the number of starts).
+    boundary = src & ~binary_erosion(src, structure=np.ones((3, 3), dtype=bool), border_value=0)
     costs = np.where(gt.traversable, 1.0, np.inf)
     mcp = MCP_Geometric(costs, fully_connected=True)
-    cum, _ = mcp.find_costs([tuple(c) for c in cells])
+    cum, _ = mcp.find_costs([tuple(c) for c in np.argwhere(boundary)])
     out = np.asarray(cum, dtype=np.float64) * gt.spec.resolution_m
+    out[src] = 0.0
     out[~gt.traversable] = np.inf
     return out

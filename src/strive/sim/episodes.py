@@ -1,0 +1,354 @@
+"""ObjectNav episodes on simulator houses, stored in the shape of habitat-lab ObjectNav episodes.
+
+For each HM3D category (:data:`strive.sim.labels.HM3D_CATEGORIES`) present in a house, the goal
+region is the set of traversable cells whose centre lies within ``success_distance_m`` (2-D
+Euclidean distance to the footprint rectangle) of any instance; the start is a traversable cell
+from which the goal region is reachable and at least ``min_start_distance_m`` away (geodesic);
+``info.geodesic_distance`` is the geodesic distance on the simulator's ground-truth grid
+(:func:`strive.sim.world.geodesic_distance_field`).
+
+Frames. habitat-lab is y-up with the agent looking along −z. DESIGN.md §3: world
+``x = −z_h, y = −x_h, z = y_h``, so ``start_position = (−y, z, −x)`` and a world heading ``ψ`` is
+the rotation by ``ψ`` about habitat +y, ``start_rotation = (0, sin ψ/2, 0, cos ψ/2)`` as
+``[x, y, z, w]``.
+
+>>> world_to_habitat_position((1.0, 2.0, 0.0))
+(-2.0, 0.0, -1.0)
+>>> habitat_to_world_position((-2.0, 0.0, -1.0))
+(1.0, 2.0, 0.0)
+>>> round(habitat_rotation_to_yaw(yaw_to_habitat_rotation(0.7)), 6)
+0.7
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from strive.core.checks import check_array, check_int, check_option, check_positive
+from strive.core.errors import FileFormatError, InputError, InputTypeError
+from strive.geometry.grid import cell_to_world
+from strive.sim.house import House, SimObject
+from strive.sim.labels import HM3D_CATEGORIES
+from strive.sim.world import (
+    GroundTruthMap,
+    geodesic_distance_field,
+    ground_truth_map,
+    nearest_traversable_cell,
+)
+
+__all__ = [
+    "Episode",
+    "GoalOracle",
+    "generate_episodes",
+    "habitat_rotation_to_yaw",
+    "habitat_to_world_position",
+    "load_episodes",
+    "save_episodes",
+    "world_to_habitat_position",
+    "yaw_to_habitat_rotation",
+]
+
+
+def world_to_habitat_position(xyz: Sequence[float]) -> tuple[float, float, float]:
+    """World ``(x, y, z)`` → habitat ``(x_h, y_h, z_h) = (−y, z, −x)``."""
+    x, y, z = (float(v) for v in xyz)
+    return (-y + 0.0, z + 0.0, -x + 0.0)
+
+
+def habitat_to_world_position(xyz_h: Sequence[float]) -> tuple[float, float, float]:
+    """Habitat ``(x_h, y_h, z_h)`` → world ``(x, y, z) = (−z_h, −x_h, y_h)``."""
+    xh, yh, zh = (float(v) for v in xyz_h)
+    return (-zh + 0.0, -xh + 0.0, yh + 0.0)
+
+
+def yaw_to_habitat_rotation(yaw_rad: float) -> tuple[float, float, float, float]:
+    """World heading → habitat quaternion ``[x, y, z, w]`` (rotation about habitat +y)."""
+    h = 0.5 * float(yaw_rad)
+    return (0.0, math.sin(h), 0.0, math.cos(h))
+
+
+def habitat_rotation_to_yaw(quaternion_xyzw: Sequence[float]) -> float:
+    """Habitat quaternion ``[x, y, z, w]`` → world heading of the agent's forward (−z_h) axis."""
+    x, y, z, w = (float(v) for v in quaternion_xyzw)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n < 1e-12:
+        raise InputError("start_rotation must be a non-zero quaternion [x, y, z, w]")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    # third column of the rotation matrix, negated: R @ (0, 0, -1)
+    fx = -(2 * (x * z + y * w))
+    fz = -(1 - 2 * (x * x + y * y))
+    # habitat (fx, fz) -> world (x = -z_h, y = -x_h)
+    return math.atan2(-fx, -fz)
+
+
+class Episode(BaseModel):
+    """One ObjectNav episode in habitat-lab shape plus strive's fields.
+
+    Attributes
+    ----------
+    episode_id, scene_id : str
+    start_position : [x, y, z]
+        Habitat frame (see the module notes).
+    start_rotation : [x, y, z, w]
+        Habitat quaternion.
+    object_category : str
+        An HM3D category (``"bed"``, ``"chair"``, ``"plant"``, ``"sofa"``, ``"toilet"``,
+        ``"tv_monitor"``).
+    info : dict
+        ``{"geodesic_distance": metres}``.
+    house_index : int or None
+        Index of the house in its source file or folder.
+    goal_instance_ids : list of int
+        ``SimObject.instance_id`` of every instance of the category.
+    success_distance_m : float
+        The success radius used for the goal region.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    episode_id: str
+    scene_id: str
+    start_position: tuple[float, float, float]
+    start_rotation: tuple[float, float, float, float]
+    object_category: str
+    info: dict[str, float]
+    house_index: int | None = None
+    goal_instance_ids: tuple[int, ...] = ()
+    success_distance_m: float = Field(default=1.0, gt=0)
+
+    @property
+    def start_xy_yaw(self) -> tuple[float, float, float]:
+        """Start ``(x, y, yaw_rad)`` in the world frame of DESIGN.md §3."""
+        x, y, _ = habitat_to_world_position(self.start_position)
+        return (x, y, habitat_rotation_to_yaw(self.start_rotation))
+
+    @property
+    def geodesic_distance_m(self) -> float:
+        """``info["geodesic_distance"]``."""
+        return float(self.info["geodesic_distance"])
+
+
+def _box_distance(points: NDArray[np.float64], obj: SimObject) -> NDArray[np.float64]:
+    """Euclidean distance from ``(N, 2)`` points to the footprint rectangle of ``obj``."""
+    c, s = math.cos(obj.yaw_rad), math.sin(obj.yaw_rad)
+    rel = points - np.asarray(obj.center[:2])
+    lx = rel[:, 0] * c + rel[:, 1] * s
+    ly = -rel[:, 0] * s + rel[:, 1] * c
+    dx = np.maximum(np.abs(lx) - obj.size[0] / 2, 0.0)
+    dy = np.maximum(np.abs(ly) - obj.size[1] / 2, 0.0)
+    out: NDArray[np.float64] = np.hypot(dx, dy)
+    return out
+
+
+class GoalOracle:
+    """Geodesic distance to the goal region of one category (ground truth, for metrics).
+
+    Parameters
+    ----------
+    house : House
+    gt_map : GroundTruthMap
+        The ground-truth map of ``house``.
+    category : str
+        An HM3D category.
+    success_distance_m : float
+        Radius around each instance footprint (2-D Euclidean).
+    snap_distance_m : float
+        A query point off the traversable grid is moved to the nearest traversable cell within
+        this distance (else it is unreachable).
+    """
+
+    def __init__(
+        self,
+        house: House,
+        gt_map: GroundTruthMap,
+        *,
+        category: str,
+        success_distance_m: float = 1.0,
+        snap_distance_m: float = 0.5,
+    ) -> None:
+        if not isinstance(gt_map, GroundTruthMap):
+            raise InputTypeError(f"gt_map must be a GroundTruthMap; got {type(gt_map).__name__}")
+        self.category = check_option(category, "category", tuple(HM3D_CATEGORIES))
+        self.success_distance_m = check_positive(success_distance_m, "success_distance_m")
+        self.snap_distance_m = check_positive(snap_distance_m, "snap_distance_m", allow_zero=True)
+        self.house = house
+        self.gt_map = gt_map
+        self.instances: tuple[SimObject, ...] = house.objects_of_type(*HM3D_CATEGORIES[category])
+        region = np.zeros(gt_map.spec.shape, dtype=bool)
+        cells = np.argwhere(gt_map.traversable)
+        if self.instances and len(cells):
+            pts = cell_to_world(cells, gt_map.spec)
+            near = np.zeros(len(cells), dtype=bool)
+            for o in self.instances:
+                near |= _box_distance(pts, o) <= self.success_distance_m
+            region[cells[near, 0], cells[near, 1]] = True
+        region.flags.writeable = False
+        self.region: NDArray[np.bool_] = region
+        field = geodesic_distance_field(gt_map, region)
+        field.flags.writeable = False
+        self.distance_field: NDArray[np.float64] = field
+
+    @property
+    def goal_instance_ids(self) -> tuple[int, ...]:
+        """Instance ids of the category's objects."""
+        return tuple(o.instance_id for o in self.instances)
+
+    def distance_to_goal_m(self, xy: ArrayLike) -> float:
+        """Geodesic distance in metres from world ``xy`` to the goal region (0 inside, inf if
+        unreachable)."""
+        cell = nearest_traversable_cell(
+            self.gt_map,
+            check_array(xy, "xy", shape=(2,), dtype=np.float64, finite=True),
+            max_distance_m=self.snap_distance_m,
+        )
+        if cell is None:
+            return math.inf
+        return float(self.distance_field[cell])
+
+    def in_goal_region(self, xy: ArrayLike) -> bool:
+        """Whether world ``xy`` lies in the goal region."""
+        return self.distance_to_goal_m(xy) == 0.0
+
+
+def generate_episodes(
+    house: House,
+    *,
+    rng: np.random.Generator,
+    per_category: int = 1,
+    gt_map: GroundTruthMap | None = None,
+    success_distance_m: float = 1.0,
+    min_start_distance_m: float = 1.0,
+    house_index: int | None = None,
+    scene_id: str | None = None,
+    categories: Sequence[str] | None = None,
+) -> list[Episode]:
+    """ObjectNav episodes for the HM3D categories present in ``house``.
+
+    Parameters
+    ----------
+    house : House
+    rng : numpy.random.Generator
+        Draws start cells and headings.
+    per_category : int
+        Episodes per category (fewer when there are fewer start cells).
+    gt_map : GroundTruthMap, optional
+        Precomputed ground-truth map (default: :func:`ground_truth_map` of ``house``).
+    success_distance_m : float
+        Goal-region radius.
+    min_start_distance_m : float
+        Smallest geodesic start distance.
+    house_index : int, optional
+        Stored in each episode.
+    scene_id : str, optional
+        Defaults to ``house.house_id``.
+    categories : sequence of str, optional
+        Restrict to these categories (default: all HM3D categories, in their fixed order).
+
+    Returns
+    -------
+    list of Episode
+        Every episode's start reaches its goal region; categories absent or unreachable are
+        skipped.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise InputTypeError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
+    k = check_int(per_category, "per_category", minimum=1)
+    min_d = check_positive(min_start_distance_m, "min_start_distance_m", allow_zero=True)
+    gt = gt_map if gt_map is not None else ground_truth_map(house)
+    cats = list(HM3D_CATEGORIES) if categories is None else list(categories)
+    for c in cats:
+        check_option(c, "categories", tuple(HM3D_CATEGORIES))
+    episodes: list[Episode] = []
+    for cat in cats:
+        if not house.objects_of_type(*HM3D_CATEGORIES[cat]):
+            continue
+        oracle = GoalOracle(house, gt, category=cat, success_distance_m=success_distance_m)
+        field = oracle.distance_field
+        ok = np.isfinite(field) & (field >= max(min_d, 1e-9)) & gt.traversable
+        cells = np.argwhere(ok)
+        if len(cells) == 0:
+            continue
+        pick = rng.choice(len(cells), size=min(k, len(cells)), replace=False)
+        for i, j in enumerate(np.sort(pick)):
+            cell = cells[j]
+            x, y = (float(v) for v in cell_to_world(cell, gt.spec))
+            yaw = float(rng.uniform(-math.pi, math.pi))
+            episodes.append(
+                Episode(
+                    episode_id=f"{house.house_id}:{cat}:{i}",
+                    scene_id=scene_id if scene_id is not None else house.house_id,
+                    start_position=world_to_habitat_position((x, y, 0.0)),
+                    start_rotation=yaw_to_habitat_rotation(yaw),
+                    object_category=cat,
+                    info={"geodesic_distance": float(field[cell[0], cell[1]])},
+                    house_index=house_index,
+                    goal_instance_ids=oracle.goal_instance_ids,
+                    success_distance_m=oracle.success_distance_m,
+                )
+            )
+    return episodes
+
+
+def save_episodes(path: str | Path, episodes: Sequence[Episode]) -> None:
+    """Write ``{"episodes": [...]}`` JSON (gzip when ``path`` ends in ``.gz``), atomically."""
+    from strive.core.graph import atomic_write_text
+
+    items = []
+    for i, ep in enumerate(episodes):
+        if not isinstance(ep, Episode):
+            raise InputTypeError(f"episodes[{i}] must be an Episode; got {type(ep).__name__}")
+        items.append(ep.model_dump(mode="json"))
+    text = json.dumps({"episodes": items}, indent=None if str(path).endswith(".gz") else 1)
+    p = Path(path)
+    if p.name.endswith(".gz"):
+        import os
+        import tempfile
+
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+        try:
+            with os.fdopen(fd, "wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as gz:
+                gz.write(text.encode("utf-8"))
+            os.replace(tmp, p)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+    else:
+        atomic_write_text(p, text + "\n")
+
+
+def load_episodes(path: str | Path) -> list[Episode]:
+    """Read episodes written by :func:`save_episodes` (or habitat-style ``{"episodes": [...]}``
+    with our fields)."""
+    p = Path(path)
+    try:
+        if p.name.endswith(".gz"):
+            with gzip.open(p, "rt", encoding="utf-8") as fh:
+                data: Any = json.load(fh)
+        else:
+            data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise FileFormatError(f"{p}: cannot read episodes ({exc})") from exc
+    except (json.JSONDecodeError, UnicodeDecodeError, EOFError, gzip.BadGzipFile) as exc:
+        raise FileFormatError(f"{p}: not valid episode JSON ({exc})") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("episodes"), list):
+        raise FileFormatError(f'{p}: expected an object {{"episodes": [...]}}')
+    out = []
+    for i, item in enumerate(data["episodes"]):
+        try:
+            out.append(Episode.model_validate(item))
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            loc = ".".join(str(v) for v in first["loc"])
+            raise FileFormatError(f"{p}: episodes[{i}].{loc}: {first['msg']}") from exc
+    return out

@@ -1,0 +1,643 @@
+"""Seeded procedural houses: 2–10 rectangular rooms, doors, windows, furniture and small objects.
+
+The floor plan is a rectangle split recursively (largest room first, along its longer side).
+The largest room becomes the living room and the smallest the bathroom (for three rooms or more);
+the others are kitchens and bedrooms. Doors (0.9 m wide, 2.1 m tall) join the rooms along a
+random spanning tree of the adjacency graph plus a few extra adjacent pairs; the living room has
+the front door; outer walls get windows. Furniture is placed by room type (ProcTHOR type names,
+sizes close to the median AI2-THOR asset of each type) against walls or free-standing, away from
+door openings; small objects sit on tables, counters, beds and shelf boards; paintings and some
+TVs hang on walls. A final pass removes free-standing furniture that would cut a room off.
+
+>>> house = generate_house(n_rooms=4, rng=np.random.default_rng(0))
+>>> len(house.rooms), sorted({r.room_type for r in house.rooms})
+(4, ['Bathroom', 'Bedroom', 'Kitchen', 'LivingRoom'])
+>>> len(house.objects) > 10
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from strive.core.checks import check_int
+from strive.core.errors import InputError, InputTypeError
+from strive.sim.house import House, HouseRoom, SimObject, Wall, WallHole
+from strive.sim.labels import label_for_type
+from strive.sim.render import shelf_board_tops
+
+__all__ = ["OBJECT_SIZES", "generate_house"]
+
+#: Typical sizes ``(front depth, width, height)`` in metres by ProcTHOR object type.
+OBJECT_SIZES: dict[str, tuple[float, float, float]] = {
+    "Bed": (2.1, 1.4, 0.75),
+    "Sofa": (0.93, 2.1, 0.9),
+    "ArmChair": (0.85, 0.9, 0.88),
+    "Chair": (0.54, 0.48, 0.88),
+    "Stool": (0.35, 0.4, 0.67),
+    "DiningTable": (0.96, 1.47, 0.76),
+    "CoffeeTable": (0.66, 1.13, 0.44),
+    "SideTable": (0.42, 0.5, 0.62),
+    "Desk": (0.62, 1.3, 0.76),
+    "Dresser": (0.51, 1.2, 0.97),
+    "TVStand": (0.5, 1.3, 0.55),
+    "Television": (0.12, 1.14, 0.68),
+    "HousePlant": (0.39, 0.36, 0.75),
+    "Toilet": (0.7, 0.45, 0.8),
+    "Fridge": (0.72, 0.8, 1.84),
+    "CounterTop": (0.65, 1.8, 0.92),
+    "Sink": (0.42, 0.55, 0.15),
+    "ShelvingUnit": (0.36, 0.91, 1.6),
+    "Painting": (0.04, 0.81, 0.61),
+    "Laptop": (0.3, 0.38, 0.25),
+    "Book": (0.24, 0.18, 0.04),
+    "Vase": (0.17, 0.17, 0.22),
+    "AlarmClock": (0.09, 0.19, 0.15),
+    "Bowl": (0.2, 0.2, 0.09),
+    "Apple": (0.1, 0.1, 0.1),
+    "Mug": (0.09, 0.13, 0.1),
+    "Microwave": (0.38, 0.55, 0.33),
+    "Toaster": (0.3, 0.2, 0.2),
+    "CoffeeMachine": (0.3, 0.25, 0.38),
+    "GarbageCan": (0.35, 0.35, 0.56),
+    "FloorLamp": (0.45, 0.45, 1.7),
+    "Pillow": (0.35, 0.45, 0.14),
+    "TowelHolder": (0.1, 0.6, 0.1),
+    "SoapBottle": (0.08, 0.08, 0.2),
+    "RemoteControl": (0.18, 0.05, 0.02),
+}
+
+_DOOR_W, _DOOR_H = 0.9, 2.1
+
+#: An axis-aligned box ``(x0, y0, x1, y1[, level])`` in metres.
+Box = tuple[float, ...]
+
+
+@dataclass
+class _Rect:
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    @property
+    def area(self) -> float:
+        return (self.x1 - self.x0) * (self.y1 - self.y0)
+
+
+@dataclass
+class _Placed:
+    obj: SimObject
+    box: Box  # AABB x0, y0, x1, y1
+    removable: bool
+
+
+class _Builder:
+    def __init__(self, rng: np.random.Generator, wall_h: float) -> None:
+        self.rng = rng
+        self.wall_h = wall_h
+        self.placed: list[_Placed] = []
+        self.hung: list[tuple[int, Box]] = []
+        self.children: list[SimObject] = []
+        self.next_id = 1
+
+    def new_id(self) -> int:
+        i = self.next_id
+        self.next_id += 1
+        return i
+
+    def make(
+        self,
+        object_type: str,
+        room: int,
+        center: tuple[float, float, float],
+        yaw: float,
+        parent: int | None = None,
+    ) -> SimObject:
+        return SimObject(
+            instance_id=self.new_id(),
+            object_type=object_type,
+            label=label_for_type(object_type),
+            room_id=room,
+            center=center,
+            size=OBJECT_SIZES[object_type],
+            yaw_rad=yaw,
+            parent_id=parent,
+        )
+
+
+def _aabb(cx: float, cy: float, yaw: float, sx: float, sy: float) -> Box:
+    c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
+    hx = 0.5 * (sx * c + sy * s)
+    hy = 0.5 * (sx * s + sy * c)
+    return (cx - hx, cy - hy, cx + hx, cy + hy)
+
+
+def _overlap(a: Box, b: Box, margin: float = 0.0) -> bool:
+    return not (
+        a[2] + margin <= b[0]
+        or b[2] + margin <= a[0]
+        or a[3] + margin <= b[1]
+        or b[3] + margin <= a[1]
+    )
+
+
+def _split(total_w: float, total_h: float, n: int, rng: np.random.Generator) -> list[_Rect]:
+    rects = [_Rect(0.0, 0.0, total_w, total_h)]
+    while len(rects) < n:
+        rects.sort(key=lambda r: -r.area)
+        r = rects.pop(0)
+        f = float(rng.uniform(0.38, 0.62))
+        if (r.x1 - r.x0) >= (r.y1 - r.y0):
+            xm = round(r.x0 + f * (r.x1 - r.x0), 2)
+            rects += [_Rect(r.x0, r.y0, xm, r.y1), _Rect(xm, r.y0, r.x1, r.y1)]
+        else:
+            ym = round(r.y0 + f * (r.y1 - r.y0), 2)
+            rects += [_Rect(r.x0, r.y0, r.x1, ym), _Rect(r.x0, ym, r.x1, r.y1)]
+    rects.sort(key=lambda r: (r.y0, r.x0))
+    return rects
+
+
+def _shared(a: _Rect, b: _Rect) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The segment shared by two rectangles' boundaries, or None."""
+    for xa, xb in ((a.x1, b.x0), (a.x0, b.x1)):
+        if abs(xa - xb) < 1e-6:
+            lo, hi = max(a.y0, b.y0), min(a.y1, b.y1)
+            if hi - lo > 1e-6:
+                return ((xa, lo), (xa, hi))
+    for ya, yb in ((a.y1, b.y0), (a.y0, b.y1)):
+        if abs(ya - yb) < 1e-6:
+            lo, hi = max(a.x0, b.x0), min(a.x1, b.x1)
+            if hi - lo > 1e-6:
+                return ((lo, ya), (hi, ya))
+    return None
+
+
+def generate_house(*, n_rooms: int = 5, rng: np.random.Generator) -> House:
+    """A random house of ``n_rooms`` rooms (2–10), reproducible from ``rng``.
+
+    Parameters
+    ----------
+    n_rooms : int
+        Number of rooms, 2 to 10.
+    rng : numpy.random.Generator
+        The only source of randomness.
+
+    Returns
+    -------
+    House
+        ``source == "procedural"``; ``house_id`` is ``"procedural-<n>-<tag>"`` with a tag drawn
+        from ``rng``.
+    """
+    import networkx as nx
+
+    n = check_int(n_rooms, "n_rooms", minimum=2)
+    if n > 10:
+        raise InputError(f"n_rooms must be in [2, 10]; got {n}")
+    if not isinstance(rng, np.random.Generator):
+        raise InputTypeError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
+    tag = int(rng.integers(0, 1_000_000_000))
+    area = n * float(rng.uniform(13.0, 19.0))
+    aspect = float(rng.uniform(1.0, 1.6))
+    total_w = round(math.sqrt(area * aspect), 2)
+    total_h = round(area / total_w, 2)
+    rects = _split(total_w, total_h, n, rng)
+
+    # room types by size
+    order = sorted(range(n), key=lambda i: -rects[i].area)
+    types = [""] * n
+    types[order[0]] = "LivingRoom"
+    rest = order[1:]
+    if n >= 3:
+        types[rest[-1]] = "Bathroom"
+        rest = rest[:-1]
+    if n >= 4 or (n == 3 and rng.random() < 0.5):
+        k = int(rng.integers(len(rest)))
+        types[rest.pop(k)] = "Kitchen"
+    for i in rest:
+        types[i] = "Bedroom" if (n < 6 or rng.random() < 0.7) else "Bathroom"
+    rooms = tuple(
+        HouseRoom(
+            id=i,
+            room_type=types[i],
+            polygon=((r.x0, r.y0), (r.x1, r.y0), (r.x1, r.y1), (r.x0, r.y1)),
+        )
+        for i, r in enumerate(rects)
+    )
+
+    # doors
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n))
+    for i in range(n):
+        for j in range(i + 1, n):
+            seg = _shared(rects[i], rects[j])
+            if seg is not None and math.dist(*seg) >= _DOOR_W + 0.6:
+                hub = 0.0 if "LivingRoom" in (types[i], types[j]) else 0.5
+                graph.add_edge(i, j, weight=float(rng.random()) + hub, seg=seg)
+    tree = nx.minimum_spanning_tree(graph, weight="weight")
+    door_pairs = set(tree.edges())
+    for i, j in graph.edges():
+        both_bath = types[i] == types[j] == "Bathroom"
+        new_pair = (i, j) not in door_pairs and (j, i) not in door_pairs and not both_bath
+        if new_pair and rng.random() < 0.25:
+            door_pairs.add((i, j))
+    doors: list[tuple[tuple[float, float], tuple[float, float]]] = []  # door interval end points
+    for i, j in sorted(door_pairs):
+        (ax, ay), (bx, by) = graph.edges[i, j]["seg"]
+        length = math.dist((ax, ay), (bx, by))
+        c = float(rng.uniform(0.3 + _DOOR_W / 2, length - 0.3 - _DOOR_W / 2))
+        ux, uy = (bx - ax) / length, (by - ay) / length
+        doors.append(
+            (
+                (ax + ux * (c - _DOOR_W / 2), ay + uy * (c - _DOOR_W / 2)),
+                (ax + ux * (c + _DOOR_W / 2), ay + uy * (c + _DOOR_W / 2)),
+            )
+        )
+
+    wall_h = round(float(rng.uniform(2.5, 3.0)), 2)
+    walls: list[Wall] = []
+    windows: list[tuple[int, tuple[float, float], tuple[float, float], str]] = []
+    living = order[0]
+    front_done = False
+    for room in rooms:
+        r = rects[room.id]
+        corners = room.polygon
+        for e in range(4):
+            p, q = corners[e], corners[(e + 1) % 4]
+            length = math.dist(p, q)
+            ux, uy = (q[0] - p[0]) / length, (q[1] - p[1]) / length
+            holes: list[WallHole] = []
+            for d0, d1 in doors:
+                s0 = (d0[0] - p[0]) * ux + (d0[1] - p[1]) * uy
+                s1 = (d1[0] - p[0]) * ux + (d1[1] - p[1]) * uy
+                off = abs((d0[0] - p[0]) * uy - (d0[1] - p[1]) * ux)
+                lo, hi = min(s0, s1), max(s0, s1)
+                if off < 1e-6 and lo >= -1e-6 and hi <= length + 1e-6:
+                    holes.append(WallHole(lo, hi, 0.0, _DOOR_H, "door"))
+            exterior = (
+                abs(p[0] - q[0]) < 1e-9 and (abs(p[0]) < 1e-9 or abs(p[0] - total_w) < 1e-9)
+            ) or (abs(p[1] - q[1]) < 1e-9 and (abs(p[1]) < 1e-9 or abs(p[1] - total_h) < 1e-9))
+            if exterior and length >= 2.0:
+                if room.id == living and not front_done:
+                    c = length / 2
+                    holes.append(WallHole(c - 0.5, c + 0.5, 0.0, _DOOR_H, "door"))
+                    front_done = True
+                    windows.append((room.id, p, q, "door"))
+                elif rng.random() < 0.6 and not holes:
+                    c = float(rng.uniform(0.8, length - 0.8))
+                    holes.append(WallHole(c - 0.5, c + 0.5, 0.9, 2.0, "window"))
+                    windows.append((room.id, p, q, "window"))
+            walls.append(Wall(p, q, wall_h, holes=tuple(holes), room_id=room.id))
+        del r
+
+    b = _Builder(rng, wall_h)
+    for room in rooms:
+        _furnish(b, room, rects[room.id], doors, walls)
+    objects = _prune_blocking(b, rooms, walls, tag, n)
+    return House(
+        house_id=f"procedural-{n}-{tag:09d}",
+        rooms=rooms,
+        walls=tuple(walls),
+        objects=objects,
+        skipped_objects=0,
+        source="procedural",
+    )
+
+
+def _door_zones(
+    rect: _Rect, doors: list[tuple[tuple[float, float], tuple[float, float]]], walls: list[Wall]
+) -> list[Box]:
+    zones: list[Box] = []
+    ends = list(doors)
+    for w in walls:
+        for h in w.holes:
+            if h.kind == "door" and h.bottom_m < 0.1:
+                length = w.length_m
+                ux = (w.end_xy[0] - w.start_xy[0]) / length
+                uy = (w.end_xy[1] - w.start_xy[1]) / length
+                ends.append(
+                    (
+                        (w.start_xy[0] + ux * h.start_m, w.start_xy[1] + uy * h.start_m),
+                        (w.start_xy[0] + ux * h.end_m, w.start_xy[1] + uy * h.end_m),
+                    )
+                )
+    for (ax, ay), (bx, by) in ends:
+        if abs(ax - bx) < 1e-9:  # vertical door line
+            if rect.x0 - 1e-6 <= ax <= rect.x1 + 1e-6:
+                zones.append((ax - 1.1, min(ay, by) - 0.25, ax + 1.1, max(ay, by) + 0.25))
+        elif rect.y0 - 1e-6 <= ay <= rect.y1 + 1e-6:
+            zones.append((min(ax, bx) - 0.25, ay - 1.1, max(ax, bx) + 0.25, ay + 1.1))
+    return zones
+
+
+_RECIPES: dict[str, list[tuple[str, str, float, int]]] = {
+    # (object type, placement, probability, max count); placement: wall | free | hang | corner
+    "LivingRoom": [
+        ("Sofa", "wall", 1.0, 1),
+        ("TVStand", "wall", 0.85, 1),
+        ("CoffeeTable", "free", 0.7, 1),
+        ("ArmChair", "wall", 0.6, 2),
+        ("HousePlant", "corner", 0.85, 2),
+        ("ShelvingUnit", "wall", 0.55, 1),
+        ("Painting", "hang", 0.7, 2),
+        ("FloorLamp", "corner", 0.4, 1),
+        ("SideTable", "wall", 0.4, 1),
+        ("GarbageCan", "corner", 0.3, 1),
+    ],
+    "Kitchen": [
+        ("CounterTop", "wall", 1.0, 2),
+        ("Fridge", "wall", 1.0, 1),
+        ("DiningTable", "free", 0.7, 1),
+        ("GarbageCan", "corner", 0.8, 1),
+        ("HousePlant", "corner", 0.3, 1),
+        ("Stool", "wall", 0.3, 2),
+        ("Painting", "hang", 0.3, 1),
+    ],
+    "Bedroom": [
+        ("Bed", "wall", 1.0, 1),
+        ("SideTable", "wall", 0.8, 2),
+        ("Dresser", "wall", 0.7, 1),
+        ("Desk", "wall", 0.5, 1),
+        ("Television", "hang", 0.35, 1),
+        ("HousePlant", "corner", 0.45, 1),
+        ("Painting", "hang", 0.5, 1),
+        ("ArmChair", "wall", 0.25, 1),
+        ("GarbageCan", "corner", 0.3, 1),
+        ("ShelvingUnit", "wall", 0.3, 1),
+    ],
+    "Bathroom": [
+        ("Toilet", "wall", 1.0, 1),
+        ("CounterTop", "wall", 0.8, 1),
+        ("GarbageCan", "corner", 0.6, 1),
+        ("TowelHolder", "hang", 0.5, 1),
+        ("HousePlant", "corner", 0.2, 1),
+        ("Painting", "hang", 0.2, 1),
+    ],
+}
+
+_ON_TOP: dict[str, list[tuple[str, float]]] = {
+    "CounterTop": [
+        ("Microwave", 0.5),
+        ("Toaster", 0.4),
+        ("CoffeeMachine", 0.4),
+        ("Bowl", 0.5),
+        ("Apple", 0.5),
+        ("Mug", 0.5),
+    ],
+    "DiningTable": [("Bowl", 0.6), ("Apple", 0.5), ("Vase", 0.4), ("Mug", 0.4), ("Laptop", 0.15)],
+    "CoffeeTable": [("RemoteControl", 0.5), ("Book", 0.5), ("Vase", 0.4), ("Laptop", 0.2)],
+    "SideTable": [("AlarmClock", 0.6), ("Book", 0.4), ("Vase", 0.2)],
+    "Dresser": [("Vase", 0.5), ("AlarmClock", 0.3), ("Television", 0.25), ("HousePlant", 0.15)],
+    "Desk": [("Laptop", 0.8), ("Book", 0.5), ("Mug", 0.3)],
+    "TVStand": [("Television", 1.0)],
+    "Bed": [("Pillow", 0.9), ("Pillow", 0.6), ("Book", 0.2)],
+    "Sofa": [("Pillow", 0.6)],
+    "ShelvingUnit": [
+        ("Book", 0.9),
+        ("Book", 0.7),
+        ("Vase", 0.6),
+        ("Book", 0.5),
+        ("HousePlant", 0.2),
+    ],
+}
+
+
+def _furnish(
+    b: _Builder,
+    room: HouseRoom,
+    rect: _Rect,
+    doors: list[tuple[tuple[float, float], tuple[float, float]]],
+    walls: list[Wall],
+) -> None:
+    rng = b.rng
+    zones = _door_zones(rect, doors, walls)
+    own_walls = [w for w in walls if w.room_id == room.id]
+    budget = 0.38 * rect.area
+    used = 0.0
+    for object_type, how, prob, max_count in _RECIPES.get(room.room_type, []):
+        count = 0
+        for _ in range(max_count):
+            if rng.random() >= prob:
+                break
+            sx, sy, _ = OBJECT_SIZES[object_type]
+            if how != "hang" and used + sx * sy > budget:
+                break
+            obj = None
+            for _attempt in range(25):
+                obj = _try_place(b, room, rect, object_type, how, zones, own_walls)
+                if obj is not None:
+                    break
+            if obj is None:
+                break
+            count += 1
+            if how != "hang":
+                used += sx * sy
+            _add_children(b, obj)
+            if object_type == "DiningTable":
+                _chairs_around(b, obj, rect, zones)
+            if object_type == "Desk":
+                _chairs_around(b, obj, rect, zones, sides=((1, 0),))
+        del count
+
+
+def _inside(box: Box, rect: _Rect, margin: float = 0.02) -> bool:
+    return (
+        box[0] >= rect.x0 + margin
+        and box[1] >= rect.y0 + margin
+        and box[2] <= rect.x1 - margin
+        and box[3] <= rect.y1 - margin
+    )
+
+
+def _free(b: _Builder, box: Box, zones: list[Box], skip: int = -1) -> bool:
+    if any(_overlap(box, z) for z in zones):
+        return False
+    return not any(p.obj.instance_id != skip and _overlap(box, p.box, 0.05) for p in b.placed)
+
+
+def _try_place(
+    b: _Builder,
+    room: HouseRoom,
+    rect: _Rect,
+    object_type: str,
+    how: str,
+    zones: list[Box],
+    own_walls: list[Wall],
+) -> SimObject | None:
+    rng = b.rng
+    sx, sy, sz = OBJECT_SIZES[object_type]
+    if how == "free":
+        yaw = float(rng.integers(4)) * math.pi / 2
+        box0 = _aabb(0, 0, yaw, sx, sy)
+        m = 0.75
+        lo_x, hi_x = rect.x0 + m - box0[0], rect.x1 - m - box0[2]
+        lo_y, hi_y = rect.y0 + m - box0[1], rect.y1 - m - box0[3]
+        if lo_x > hi_x or lo_y > hi_y:
+            return None
+        cx, cy = float(rng.uniform(lo_x, hi_x)), float(rng.uniform(lo_y, hi_y))
+        box = _aabb(cx, cy, yaw, sx, sy)
+        if not _free(b, box, zones):
+            return None
+        obj = b.make(object_type, room.id, (cx, cy, sz / 2), yaw)
+        b.placed.append(_Placed(obj, box, True))
+        return obj
+    # against a wall: choose an edge; inward normal of a rectangle edge
+    edges = [
+        ((rect.x0, rect.y0), (rect.x1, rect.y0), (0.0, 1.0)),
+        ((rect.x1, rect.y0), (rect.x1, rect.y1), (-1.0, 0.0)),
+        ((rect.x1, rect.y1), (rect.x0, rect.y1), (0.0, -1.0)),
+        ((rect.x0, rect.y1), (rect.x0, rect.y0), (1.0, 0.0)),
+    ]
+    p, q, nrm = edges[int(rng.integers(4))]
+    length = math.dist(p, q)
+    ux, uy = (q[0] - p[0]) / length, (q[1] - p[1]) / length
+    if length < sy + 0.1:
+        return None
+    if how == "corner":
+        s = sy / 2 + 0.05 if rng.random() < 0.5 else length - sy / 2 - 0.05
+    else:
+        s = float(rng.uniform(sy / 2 + 0.05, length - sy / 2 - 0.05))
+    yaw = math.atan2(nrm[1], nrm[0])
+    if how == "hang":
+        # on the wall face, clear of holes, centre height by type
+        zc = {"Painting": 1.6, "Television": 1.45, "TowelHolder": 1.0}.get(object_type, 1.5)
+        cx = p[0] + ux * s + nrm[0] * (sx / 2 + 0.005)
+        cy = p[1] + uy * s + nrm[1] * (sx / 2 + 0.005)
+        for w in own_walls:
+            same = math.dist(w.start_xy, p) < 1e-6 and math.dist(w.end_xy, q) < 1e-6
+            if same and any(
+                h.start_m - 0.1 < s + sy / 2 and s - sy / 2 < h.end_m + 0.1 for h in w.holes
+            ):
+                return None
+        box = _aabb(cx, cy, yaw, sx, sy)
+        if any(_overlap(box, hb, 0.1) for _, hb in b.hung):
+            return None
+        if zc - sz / 2 < 1.2 and not _free(b, box, []):
+            return None
+        obj = b.make(object_type, room.id, (cx, cy, zc), yaw)
+        b.hung.append((obj.instance_id, box))
+        if zc - sz / 2 < 1.2:
+            b.placed.append(_Placed(obj, box, False))
+        else:
+            b.children.append(obj)
+        return obj
+    cx = p[0] + ux * s + nrm[0] * (sx / 2 + 0.03)
+    cy = p[1] + uy * s + nrm[1] * (sx / 2 + 0.03)
+    box = _aabb(cx, cy, yaw, sx, sy)
+    # keep 0.6 m of floor in front of wall furniture
+    reach = _aabb(cx + nrm[0] * 0.3, cy + nrm[1] * 0.3, yaw, sx + 0.6, sy)
+    if not _inside(reach, rect) or not _free(b, box, zones):
+        return None
+    obj = b.make(object_type, room.id, (cx, cy, sz / 2), yaw)
+    b.placed.append(_Placed(obj, box, object_type not in ("Bed", "Toilet", "Sofa", "Fridge")))
+    return obj
+
+
+def _chairs_around(
+    b: _Builder,
+    table: SimObject,
+    rect: _Rect,
+    zones: list[Box],
+    sides: tuple[tuple[int, int], ...] = ((1, 0), (-1, 0), (0, 1), (0, -1)),
+) -> None:
+    rng = b.rng
+    sx, sy, _ = OBJECT_SIZES["Chair"]
+    c, s = math.cos(table.yaw_rad), math.sin(table.yaw_rad)
+    for ix, iy in sides:
+        if len(sides) > 1 and rng.random() < 0.3:
+            continue
+        dist = (table.size[0] / 2 if ix else table.size[1] / 2) + 0.2
+        lx, ly = ix * dist, iy * dist
+        cx = table.center[0] + c * lx - s * ly
+        cy = table.center[1] + s * lx + c * ly
+        # face the table, with some jitter
+        yaw = math.atan2(table.center[1] - cy, table.center[0] - cx) + float(rng.normal(0, 0.25))
+        box = _aabb(cx, cy, yaw, sx, sy)
+        if not _inside(box, rect) or not _free(b, box, zones, skip=table.instance_id):
+            continue
+        obj = b.make("Chair", table.room_id or 0, (cx, cy, OBJECT_SIZES["Chair"][2] / 2), yaw)
+        b.placed.append(_Placed(obj, box, True))
+
+
+def _add_children(b: _Builder, parent: SimObject) -> None:
+    rng = b.rng
+    options = _ON_TOP.get(parent.object_type, [])
+    if not options:
+        return
+    z0, z1 = parent.z_range_m
+    if parent.object_type == "ShelvingUnit":
+        levels = shelf_board_tops(z0, parent.size[2])[:-1]
+    else:
+        levels = [z1]
+    c, s = math.cos(parent.yaw_rad), math.sin(parent.yaw_rad)
+    taken: list[Box] = []
+    for object_type, prob in options:
+        if rng.random() >= prob:
+            continue
+        sx, sy, sz = OBJECT_SIZES[object_type]
+        level = levels[int(rng.integers(len(levels)))]
+        if object_type == "Television" and parent.object_type == "TVStand":
+            lx, ly = -0.05, 0.0
+        else:
+            span_x = max(0.0, parent.size[0] / 2 - sx / 2 - 0.04)
+            span_y = max(0.0, parent.size[1] / 2 - sy / 2 - 0.04)
+            lx, ly = float(rng.uniform(-span_x, span_x)), float(rng.uniform(-span_y, span_y))
+        cx = parent.center[0] + c * lx - s * ly
+        cy = parent.center[1] + s * lx + c * ly
+        box = (lx - sx / 2, ly - sy / 2, lx + sx / 2, ly + sy / 2, level)
+        if any(t[4] == level and _overlap(box, t) for t in taken):
+            continue
+        taken.append(box)
+        yaw = parent.yaw_rad + (0.0 if object_type == "Television" else float(rng.normal(0, 0.3)))
+        child = b.make(
+            object_type, parent.room_id or 0, (cx, cy, level + sz / 2), yaw, parent.instance_id
+        )
+        b.children.append(child)
+
+
+def _prune_blocking(
+    b: _Builder, rooms: tuple[HouseRoom, ...], walls: list[Wall], tag: int, n: int
+) -> tuple[SimObject, ...]:
+    """Drop removable floor furniture (newest first) until every room is reachable."""
+    from scipy import ndimage
+
+    from strive.sim.world import ground_truth_map
+
+    def assemble(placed: list[_Placed]) -> tuple[SimObject, ...]:
+        alive = {p.obj.instance_id for p in placed}
+        objs = [p.obj for p in placed] + [
+            c for c in b.children if c.parent_id is None or c.parent_id in alive
+        ]
+        # children of dropped parents go too; hung objects have no parent
+        objs = [o for o in objs if o.parent_id is None or o.parent_id in alive]
+        return tuple(sorted(objs, key=lambda o: o.instance_id))
+
+    placed = list(b.placed)
+    for _ in range(40):
+        house = House(f"procedural-{n}-{tag:09d}", rooms, tuple(walls), assemble(placed))
+        gt = ground_truth_map(house, resolution_m=0.1, agent_radius_m=0.2)
+        labels, count = ndimage.label(gt.traversable, structure=np.ones((3, 3)))
+        if count == 0:
+            break
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        main = int(np.argmax(sizes))
+        bad = []
+        for room in rooms:
+            cells = gt.traversable & (gt.room_ids == room.id + 1)
+            if cells.sum() == 0 or (labels[cells] == main).mean() < 0.9:
+                bad.append(room.id)
+        if not bad:
+            break
+        candidates = [i for i, p in enumerate(placed) if p.removable and p.obj.room_id in bad]
+        if not candidates:
+            candidates = [i for i, p in enumerate(placed) if p.obj.room_id in bad]
+        if not candidates:
+            candidates = [i for i, p in enumerate(placed) if p.removable]
+        if not candidates:
+            break
+        placed.pop(candidates[-1])
+    return assemble(placed)

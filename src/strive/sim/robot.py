@@ -1,0 +1,271 @@
+"""A simulated robot: renders observations, executes discrete actions, keeps ground truth apart.
+
+The agent is a disc of ``agent_radius_m`` moving on the ground-truth traversable grid
+(:func:`strive.sim.world.ground_truth_map`). ``move_forward`` moves ``forward_step_m`` along the
+heading; if the straight segment leaves the traversable grid the agent stops at the last free
+point on it (checked every quarter cell), never sliding sideways, and the step counts as a
+collision. Turns change the heading by ``turn_step_rad``. With :class:`ActuationNoise` every
+action is perturbed by seeded Gaussian noise.
+
+What the policy may use is :meth:`SimRobot.observe` (a :class:`SimObservation`, whose
+``instance_ids`` only the simulated detector reads) and :meth:`SimRobot.act`.
+:attr:`SimRobot.truth`, :attr:`SimRobot.house` and :attr:`SimRobot.ground_truth` are privileged,
+for metrics only.
+
+>>> from strive.sim.procedural import generate_house
+>>> from strive.sim.world import ground_truth_map
+>>> house = generate_house(n_rooms=3, rng=np.random.default_rng(1))
+>>> robot = SimRobot(house, start_xy=(1.0, 1.0), start_yaw_rad=0.0)
+>>> obs = robot.observe()
+>>> obs.rgb.shape, obs.instance_ids.shape, obs.camera2world.position[2]
+((480, 640, 3), (480, 640), 0.88)
+>>> robot.act("turn_left"); round(robot.truth.yaw_rad, 4)
+0.5236
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from strive.core.camera import CameraIntrinsics
+from strive.core.checks import check_array, check_finite_float, check_option, check_positive
+from strive.core.errors import InputError, InputTypeError
+from strive.core.observation import Observation
+from strive.core.pose import Pose3D
+from strive.protocols import ACTIONS, Action
+from strive.sim.house import House
+from strive.sim.render import Renderer
+from strive.sim.world import GroundTruthMap, ground_truth_map
+
+__all__ = ["ActuationNoise", "RobotTruth", "SimObservation", "SimRobot"]
+
+
+@dataclass(frozen=True, eq=False)
+class SimObservation(Observation):
+    """An :class:`~strive.core.observation.Observation` with the rendered instance ids.
+
+    Attributes
+    ----------
+    instance_ids : ndarray of int32, shape (H, W)
+        0 for walls, floor and ceiling, else :attr:`SimObject.instance_id`. Only the simulated
+        detector reads it.
+    """
+
+    instance_ids: NDArray[np.int32] = field(kw_only=True)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        ids = check_array(self.instance_ids, "instance_ids", ndim=2)
+        if ids.shape != self.shape:
+            raise InputError(
+                f"instance_ids must have shape {self.shape} to match intrinsics; got {ids.shape}"
+            )
+        object.__setattr__(self, "instance_ids", ids.astype(np.int32, copy=False))
+
+
+@dataclass(frozen=True)
+class ActuationNoise:
+    """Gaussian actuation noise per action.
+
+    Attributes
+    ----------
+    forward_std_m : float
+        Standard deviation of the distance of a forward step.
+    lateral_std_m : float
+        Standard deviation of the sideways drift of a forward step.
+    turn_std_rad : float
+        Standard deviation of the heading change of every action (turns and forward steps).
+    """
+
+    forward_std_m: float = 0.02
+    lateral_std_m: float = 0.01
+    turn_std_rad: float = math.radians(1.5)
+
+
+@dataclass(frozen=True)
+class RobotTruth:
+    """Ground truth of the simulated agent (for metrics only)."""
+
+    x: float
+    y: float
+    yaw_rad: float
+    path_length_m: float
+    collisions: int
+    steps: int
+    stopped: bool
+
+
+class SimRobot:
+    """A :class:`~strive.protocols.Robot` in a :class:`~strive.sim.house.House`.
+
+    Parameters
+    ----------
+    house : House
+    start_xy : (x, y)
+        Start position in metres; must be traversable.
+    start_yaw_rad : float
+        Start heading.
+    intrinsics : CameraIntrinsics, optional
+        Defaults to 640×480, HFOV 79°.
+    camera_height_m, forward_step_m, turn_step_rad, agent_radius_m : float
+        Camera height, step length, turn angle and agent radius.
+    actuation_noise : ActuationNoise, optional
+        Perturb actions (needs ``rng``).
+    rng : numpy.random.Generator, optional
+        Source of the actuation noise.
+    gt_map : GroundTruthMap, optional
+        A precomputed ground-truth map for ``house`` with this agent radius.
+    renderer : Renderer, optional
+        A precomputed renderer for ``house`` (shared between episodes of a house).
+    """
+
+    def __init__(
+        self,
+        house: House,
+        *,
+        start_xy: tuple[float, float],
+        start_yaw_rad: float,
+        intrinsics: CameraIntrinsics | None = None,
+        camera_height_m: float = 0.88,
+        forward_step_m: float = 0.25,
+        turn_step_rad: float = math.radians(30.0),
+        agent_radius_m: float = 0.18,
+        actuation_noise: ActuationNoise | None = None,
+        rng: np.random.Generator | None = None,
+        gt_map: GroundTruthMap | None = None,
+        renderer: Renderer | None = None,
+    ) -> None:
+        if not isinstance(house, House):
+            raise InputTypeError(f"house must be a House; got {type(house).__name__}")
+        self._house = house
+        self.camera_height_m = check_positive(camera_height_m, "camera_height_m")
+        self.forward_step_m = check_positive(forward_step_m, "forward_step_m")
+        self.turn_step_rad = check_positive(turn_step_rad, "turn_step_rad")
+        radius = check_positive(agent_radius_m, "agent_radius_m", allow_zero=True)
+        if actuation_noise is not None and rng is None:
+            raise InputError("actuation_noise needs an rng: pass rng=np.random.default_rng(seed)")
+        self._noise = actuation_noise
+        self._rng = rng
+        if gt_map is not None and abs(gt_map.agent_radius_m - radius) > 1e-9:
+            raise InputError(
+                f"gt_map was built for agent_radius_m={gt_map.agent_radius_m}; got {radius}"
+            )
+        self._gt = gt_map if gt_map is not None else ground_truth_map(house, agent_radius_m=radius)
+        self._renderer = (
+            renderer if renderer is not None else Renderer(house, intrinsics=intrinsics)
+        )
+        if intrinsics is not None and self._renderer.intrinsics != intrinsics:
+            raise InputError("renderer intrinsics differ from intrinsics")
+        xy = check_array(start_xy, "start_xy", shape=(2,), dtype=np.float64, finite=True)
+        if not self._gt.is_traversable(xy):
+            raise InputError(
+                f"start_xy {tuple(float(v) for v in xy)} is not traversable in house "
+                f"{house.house_id!r}"
+            )
+        self._x, self._y = float(xy[0]), float(xy[1])
+        self._yaw = _wrap(check_finite_float(start_yaw_rad, "start_yaw_rad"))
+        self._path = 0.0
+        self._collisions = 0
+        self._steps = 0
+        self._stopped = False
+
+    # privileged -------------------------------------------------------------------------
+    @property
+    def house(self) -> House:
+        """The house (ground truth; for metrics only)."""
+        return self._house
+
+    @property
+    def ground_truth(self) -> GroundTruthMap:
+        """The ground-truth map the robot moves on (for metrics only)."""
+        return self._gt
+
+    @property
+    def truth(self) -> RobotTruth:
+        """Pose, path length, collisions, steps and stop flag (for metrics only)."""
+        return RobotTruth(
+            x=self._x,
+            y=self._y,
+            yaw_rad=self._yaw,
+            path_length_m=self._path,
+            collisions=self._collisions,
+            steps=self._steps,
+            stopped=self._stopped,
+        )
+
+    @property
+    def intrinsics(self) -> CameraIntrinsics:
+        """The camera model of the observations."""
+        return self._renderer.intrinsics
+
+    # Robot protocol ---------------------------------------------------------------------
+    def camera_pose(self) -> Pose3D:
+        """The optical-frame ``camera2world`` pose of the current state."""
+        return Pose3D.camera_from_base(self._x, self._y, self._yaw, height_m=self.camera_height_m)
+
+    def observe(self) -> SimObservation:
+        """Render the current view."""
+        pose = self.camera_pose()
+        frame = self._renderer.render(pose)
+        return SimObservation(
+            rgb=frame.rgb,
+            depth=frame.depth,
+            camera2world=pose,
+            intrinsics=self._renderer.intrinsics,
+            step=self._steps,
+            instance_ids=frame.instance_ids,
+        )
+
+    def act(self, action: Action) -> None:
+        """Execute ``action`` (one of :data:`strive.protocols.ACTIONS`).
+
+        After ``stop`` the episode is over: later actions are ignored (and not counted).
+        """
+        check_option(action, "action", ACTIONS)
+        if self._stopped:
+            return
+        self._steps += 1
+        noise = self._noise
+        rng = self._rng
+        if action == "stop":
+            self._stopped = True
+            return
+        if action in ("turn_left", "turn_right"):
+            sign = 1.0 if action == "turn_left" else -1.0
+            d = sign * self.turn_step_rad
+            if noise is not None and rng is not None:
+                d += float(rng.normal(0.0, noise.turn_std_rad))
+            self._yaw = _wrap(self._yaw + d)
+            return
+        dist, lateral, dyaw = self.forward_step_m, 0.0, 0.0
+        if noise is not None and rng is not None:
+            dist = max(0.0, dist + float(rng.normal(0.0, noise.forward_std_m)))
+            lateral = float(rng.normal(0.0, noise.lateral_std_m))
+            dyaw = float(rng.normal(0.0, noise.turn_std_rad))
+        c, s = math.cos(self._yaw), math.sin(self._yaw)
+        dx, dy = dist * c - lateral * s, dist * s + lateral * c
+        length = math.hypot(dx, dy)
+        if length > 0:
+            step = self._gt.spec.resolution_m / 4.0
+            k = max(1, math.ceil(length / step))
+            t = np.linspace(0.0, 1.0, k + 1)[1:]
+            pts = np.stack([self._x + t * dx, self._y + t * dy], axis=1)
+            ok = self._gt.traversable_xy(pts)
+            if ok.all():
+                frac = 1.0
+            else:
+                self._collisions += 1
+                first_bad = int(np.argmin(ok))
+                frac = float(t[first_bad - 1]) if first_bad > 0 else 0.0
+            self._x += frac * dx
+            self._y += frac * dy
+            self._path += frac * length
+        self._yaw = _wrap(self._yaw + dyaw)
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
