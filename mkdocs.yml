@@ -23,6 +23,10 @@ nav:
   - Home: index.md
   - Conventions (frames, units): conventions.md
   - Command line: cli.md
+  - Guides:
+      - Objects: objects.md
+      - Prompt: prompt.md
+      - VLM clients and offline reasoner: vlm.md
   - API reference:
       - strive.core: api/core.md
       - strive.geometry: api/geometry.md
