@@ -111,3 +111,12 @@ def test_in_bounds_iff_inside_extent(spec: GridSpec, pts: list[tuple[float, floa
     )
     assert np.all(inside[clearly_in])
     assert not np.any(inside[clearly_out])
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in cast:RuntimeWarning")
+@given(specs(), st.sampled_from([np.nan, np.inf, -np.inf, 1e30, -1e30]), st.floats(-10, 10))
+def test_non_finite_or_huge_points_never_land_in_the_grid(
+    spec: GridSpec, bad: float, good: float
+) -> None:
+    xy = np.array([[bad, good], [good, bad]])
+    assert not cells_in_bounds(world_to_cell(xy, spec), spec).any()
