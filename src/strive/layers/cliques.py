@@ -52,7 +52,7 @@ logger = logging.getLogger(__name__)
 #: Default work budget (search nodes + vertices coloured) for one :func:`iterative_max_cliques`
 #: call. At about 0.3-0.5 µs per unit this caps the whole partition of a 300-node graph at about
 #: 50 ms on one core, greedy cover included (measured by ``strive bench viewpoints``).
-DEFAULT_MAX_STEPS = 100_000
+DEFAULT_MAX_STEPS = 50_000
 
 
 def _bits(mask: int) -> list[int]:

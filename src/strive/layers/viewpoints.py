@@ -173,6 +173,20 @@ class FrontierSegment:
         """Number of cells."""
         return int(self.points_xy.shape[0])
 
+    @classmethod
+    def from_points(
+        cls, points_xy: ArrayLike, *, id: int = 0, cluster_id: int = 0
+    ) -> FrontierSegment:
+        """A segment of the given world points ``(N, 2)`` (N >= 1).
+
+        >>> FrontierSegment.from_points([[0.0, 0.0], [0.2, 0.0], [0.1, 0.0]]).anchor_xy
+        (0.1, 0.0)
+        """
+        pts = check_array(points_xy, "points_xy", shape=(None, 2), dtype=np.float64, finite=True)
+        if pts.shape[0] == 0:
+            raise InputError("points_xy must hold at least one point; got none")
+        return _make_segment(id, cluster_id, pts.copy())
+
 
 @dataclass(frozen=True)
 class ViewpointUpdate:
@@ -196,6 +210,12 @@ class ViewpointUpdate:
         Every clique search finished within its budget.
     edges_checked : int
         Viewpoint pairs whose line was tested.
+    graph_sizes : tuple of int
+        Nodes of each region's ``G_frontier``.
+    clique_steps : int
+        Branch-and-bound work spent on the cliques (see :mod:`strive.layers.cliques`).
+    timings_ms : dict
+        Wall time of each stage, milliseconds.
     """
 
     added: tuple[int, ...]
@@ -206,6 +226,8 @@ class ViewpointUpdate:
     clique_sizes: tuple[int, ...]
     clique_exact: bool
     edges_checked: int
+    graph_sizes: tuple[int, ...] = ()
+    clique_steps: int = 0
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
@@ -1072,12 +1094,16 @@ class ViewpointLayer:
             seg_label[inb] = labels[seg_cells[inb, 0], seg_cells[inb, 1]]
         candidates: list[tuple[int, int]] = []
         clique_sizes: list[int] = []
+        graph_sizes: list[int] = []
+        steps = 0
         exact = True
         for lab in kept:
             members = [sg for sg, lb in zip(segments, seg_label, strict=True) if lb == lab]
             if members:
-                cs_sizes, ex, cells = self._frontier_candidates(members, co, see_c)
+                cs_sizes, ex, cells, used = self._frontier_candidates(members, co, see_c)
                 exact &= ex
+                graph_sizes.append(len(members))
+                steps += used
                 clique_sizes.extend(cs_sizes)
                 candidates.extend(cells)
             else:
@@ -1117,6 +1143,8 @@ class ViewpointLayer:
             n_segments=len(segments),
             clique_sizes=tuple(clique_sizes),
             clique_exact=exact,
+            graph_sizes=tuple(graph_sizes),
+            clique_steps=steps,
             edges_checked=checked,
             timings_ms=timings,
         )
@@ -1125,16 +1153,16 @@ class ViewpointLayer:
 
     def _frontier_candidates(
         self, members: list[FrontierSegment], co: _Coarse, see_c: NDArray[np.bool_]
-    ) -> tuple[list[int], bool, list[tuple[int, int]]]:
+    ) -> tuple[list[int], bool, list[tuple[int, int]], int]:
         cfg = self.config
         G = frontier_visibility_graph(
             members, see_c, co.spec, max_distance_m=cfg.visibility_max_distance_m
         )
         if cfg.clique_method == "iterative":
             part = clique_partition(G, max_steps=cfg.clique_max_steps)
-            cliques, exact = part.cliques, part.exact
+            cliques, exact, used = part.cliques, part.exact, part.steps
         else:
-            cliques, exact = overlapping_maximal_cliques(G), True
+            cliques, exact, used = overlapping_maximal_cliques(G), True, 0
         by_id = {sg.id: sg for sg in members}
         cells: list[tuple[int, int]] = []
         sizes: list[int] = []
@@ -1150,7 +1178,7 @@ class ViewpointLayer:
             if cell is not None:
                 cells.append(cell)
                 sizes.append(len(c))
-        return sizes, exact, cells
+        return sizes, exact, cells, used
 
     @staticmethod
     def _fine_xy(
