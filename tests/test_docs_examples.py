@@ -142,3 +142,33 @@ def test_mkdocs_nav_pages_exist() -> None:
     assert pages
     missing = [p for p in pages if not (ROOT / "docs" / p).is_file()]
     assert not missing, f"mkdocs.yml nav lists missing pages: {missing}"
+
+
+# API reference -----------------------------------------------------------------------------
+DOCUMENTED_PACKAGES = (
+    "core",
+    "geometry",
+    "mapping",
+    "layers",
+    "builder",
+    "protocols",
+    "prompt",
+    "vlm",
+    "policy",
+    "sim",
+    "eval",
+    "cli",
+)
+
+
+def _exists(name: str) -> bool:
+    src = ROOT / "src" / "strive"
+    return (src / name / "__init__.py").is_file() or (src / f"{name}.py").is_file()
+
+
+@pytest.mark.parametrize("name", [n for n in DOCUMENTED_PACKAGES if _exists(n)])
+def test_every_package_has_an_api_page_in_the_nav(name: str) -> None:
+    page = ROOT / "docs" / "api" / f"{name}.md"
+    assert page.is_file(), f"add {page.relative_to(ROOT)} with '::: strive.{name}'"
+    assert f"::: strive.{name}" in page.read_text(encoding="utf-8")
+    assert f"api/{name}.md" in (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
