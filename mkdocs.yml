@@ -36,7 +36,9 @@ nav:
       - strive.builder: api/builder.md
       - strive.prompt: api/prompt.md
       - strive.vlm: api/vlm.md
+      - strive.policy: api/policy.md
       - strive.sim: api/sim.md
+      - strive.eval: api/eval.md
       - strive.cli: api/cli.md
 
 markdown_extensions:
