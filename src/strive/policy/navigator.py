@@ -404,8 +404,9 @@ class Navigator:
         objects = self.builder.objects
         best: tuple[float, int] | None = None
         xy, _ = self._pose()
+        handled = {objects.resolve(h) for h in self._handled}
         for nid in objects.candidates(self.target):
-            if nid in self._handled:
+            if nid in handled:
                 continue
             node = objects.node(nid)
             d = math.hypot(node.position[0] - xy[0], node.position[1] - xy[1])
@@ -447,10 +448,11 @@ class Navigator:
     def _box_in_current_frame(self, node_id: int) -> tuple[int, int, int, int] | None:
         """The node's box in the latest frame: its detection if any, else its projected points."""
         assert self._obs is not None
-        s = self._sightings.get(node_id)
+        s = self._sighting(node_id)
         if s is not None and s.step == self._obs.step:
             return s.box
-        pts = self.builder.objects.points(node_id)
+        objects = self.builder.objects
+        pts = objects.points(objects.resolve(node_id))
         if pts.shape[0] == 0:
             return None
         k = self._obs.intrinsics
@@ -472,13 +474,13 @@ class Navigator:
         assert self._obs is not None
         graph = self.result.graph
         box = self._box_in_current_frame(node_id) if second_look else None
-        sighting = self._sightings.get(node_id)
+        sighting = self._sighting(node_id)
         if second_look:
             if box is None:
                 logger.info("target %d not visible at re-verification", node_id)
                 return False
             image = self._obs.rgb
-            node = self.builder.objects.node(node_id)
+            node = self.builder.objects.node(self.builder.objects.resolve(node_id))
             label, conf = node.label, node.confidence
         else:
             if sighting is None:
@@ -486,7 +488,7 @@ class Navigator:
                 if box is None:
                     return True  # nothing to show; the second look decides
                 image = self._obs.rgb
-                node = self.builder.objects.node(node_id)
+                node = self.builder.objects.node(self.builder.objects.resolve(node_id))
                 label, conf = node.label, node.confidence
             else:
                 image, box, label, conf = (
@@ -514,8 +516,18 @@ class Navigator:
         )
         return bool(decision.choice)
 
+    def _sighting(self, node_id: int) -> _Sighting | None:
+        """The latest detection of ``node_id`` or of any node merged into it."""
+        objects = self.builder.objects
+        nid = objects.resolve(node_id)
+        best: _Sighting | None = None
+        for k, s in self._sightings.items():
+            if (k == nid or objects.resolve(k) == nid) and (best is None or s.step > best.step):
+                best = s
+        return best
+
     def _reject(self, node_id: int) -> None:
-        self.builder.objects.reject(node_id)
+        self.builder.objects.reject(self.builder.objects.resolve(node_id))
         self._handled.add(node_id)
         self.result.rejected_objects.append(node_id)
 
@@ -528,7 +540,7 @@ class Navigator:
                 self._reject(nid)
                 continue
             f = self._field()
-            points = self.builder.objects.points(nid)
+            points = self.builder.objects.points(self.builder.objects.resolve(nid))
             if f is None or points.shape[0] == 0:
                 self._handled.add(nid)
                 continue
@@ -542,7 +554,7 @@ class Navigator:
                 except NoPathError:
                     self._handled.add(nid)
                     continue
-                s = self._sightings.get(nid)
+                s = self._sighting(nid)
                 box = s.box if s is not None else (0, 0, 1, 1)
                 m = self.builder.map
                 view = reverification_viewpoint(
@@ -563,7 +575,7 @@ class Navigator:
                     self._reject(nid)
                     continue
                 f = self._field()
-                points = self.builder.objects.points(nid)
+                points = self.builder.objects.points(self.builder.objects.resolve(nid))
                 goal = self._approach_goal(points, f) if f is not None else None
                 if goal is None:
                     self._handled.add(nid)
@@ -572,7 +584,8 @@ class Navigator:
             if outcome != "reached":
                 # one replan from wherever we are
                 f = self._field()
-                goal2 = self._approach_goal(self.builder.objects.points(nid), f) if f else None
+                pts2 = self.builder.objects.points(self.builder.objects.resolve(nid))
+                goal2 = self._approach_goal(pts2, f) if f else None
                 if (
                     goal2 is None
                     or self._navigate(goal2, interrupt=False, max_steps=80) != "reached"
