@@ -72,7 +72,10 @@ def test_summary_contract_and_rerun_is_a_no_op(tmp_path: Path) -> None:
             assert key in m
         assert 0.0 <= m["success_rate"] <= 1.0
     cfg = summary["config"]
-    assert cfg["seed"] == 1 and cfg["detector"] == "perfect" and "version" in cfg and "model" in cfg
+    assert cfg["seed"] == 1
+    assert cfg["detector"] == "perfect"
+    assert "version" in cfg
+    assert "model" in cfg
     lines = (tmp_path / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 4
     # identical episodes for both policies
@@ -132,15 +135,18 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path: Path) -> None:
     # the same seed without a kill gives the same records
     fresh = tmp_path / "fresh"
     subprocess.run(
-        cmd[:-1] + [str(fresh)],
+        [*cmd[:-1], str(fresh)],
         check=True,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         timeout=600,
     )
-    strip = lambda rs: sorted(
-        json.dumps({k: v for k, v in r.items() if k != "seconds"}, sort_keys=True) for r in rs
-    )
+
+    def strip(rs):
+        return sorted(
+            json.dumps({k: v for k, v in r.items() if k != "seconds"}, sort_keys=True) for r in rs
+        )
+
     assert strip(recs) == strip(load_records(fresh / "episodes.jsonl"))
 
 
@@ -191,10 +197,13 @@ def test_ray_backend_on_local_ray(tmp_path: Path) -> None:
     cfg = _small(("frontier",), backend="ray", workers=2)
     summary = run_evaluation(SOURCE, cfg, tmp_path / "ray")
     local = run_evaluation(SOURCE, _small(("frontier",)), tmp_path / "local")
-    strip = lambda p: sorted(
-        json.dumps({k: v for k, v in r.items() if k != "seconds"}, sort_keys=True)
-        for r in load_records(p / "episodes.jsonl")
-    )
+
+    def strip(p):
+        return sorted(
+            json.dumps({k: v for k, v in r.items() if k != "seconds"}, sort_keys=True)
+            for r in load_records(p / "episodes.jsonl")
+        )
+
     assert strip(tmp_path / "ray") == strip(tmp_path / "local")
     assert summary["config"]["backend"] == "ray"
     assert local["policies"]["frontier"]["episodes"] == 2

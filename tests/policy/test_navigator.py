@@ -51,10 +51,13 @@ def test_strive_episode_is_consistent(scene: tuple[Any, Any, Any]) -> None:
         assert res.end_reason == "stop"
     assert {d["purpose"] for d in res.decisions} <= PURPOSES
     assert rec["vlm_calls"] == sum(d["calls"] for d in res.decisions)
-    assert 0.0 <= rec["spl"] <= 1.0 and 0.0 <= rec["soft_spl"] <= 1.0
+    assert 0.0 <= rec["spl"] <= 1.0
+    assert 0.0 <= rec["soft_spl"] <= 1.0
     assert rec["success"] == (res.called_stop and rec["dtg_m"] == 0.0)
     g = res.graph
-    assert g.viewpoints and all(v.id in {n.id for n in g.viewpoints} for v in g.viewpoints)
+    assert g.viewpoints
+    assert any(v.visited for v in g.viewpoints)
+    assert g.step == res.steps or res.called_stop
 
 
 def test_same_seed_same_episode(scene: tuple[Any, Any, Any]) -> None:
