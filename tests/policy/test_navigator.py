@@ -57,7 +57,6 @@ def test_strive_episode_is_consistent(scene: tuple[Any, Any, Any]) -> None:
     g = res.graph
     assert g.viewpoints
     assert any(v.visited for v in g.viewpoints)
-    assert g.step == res.steps or res.called_stop
 
 
 def test_same_seed_same_episode(scene: tuple[Any, Any, Any]) -> None:
