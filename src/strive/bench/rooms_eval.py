@@ -1,0 +1,347 @@
+"""Accuracy of the room segmentation on the shared ProcTHOR houses (Bormann protocol).
+
+Each house is rasterised into an occupancy map at 0.05 m: walls are 0.1 m thick occupied strips
+centred on ProcTHOR's zero-thickness walls, door and doorway holes are cut open, every cell
+inside a room polygon is free, everything outside is unknown. With ``furniture=True`` the
+footprints of floor-standing objects (asset bounding box rotated by the yaw; Objaverse assets,
+which have no size, are skipped) are occupied too. The ground truth is the room polygons
+restricted to the free cells of that map.
+
+Scores (Bormann et al., "Room segmentation: survey, implementation, and analysis", 2016):
+per ground-truth room *recall* = its largest overlap with one segment / its area; per segment
+*precision* = its largest overlap with one room / its area; unweighted means over rooms and
+segments; regions of <= 100 cells are ignored. Also a matched-IoU F1: segments and rooms are
+matched one to one when IoU > 0.5 (then unique), F1 = 2·matches / (rooms + segments).
+
+Run ``python scripts/eval_rooms.py`` for the table in ``docs/rooms.md``.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+import os
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from strive.core.errors import FileFormatError, HouseFormatError
+from strive.core.grid import GridSpec
+
+__all__ = [
+    "HOUSE_FILES",
+    "RasterHouse",
+    "evaluate",
+    "iter_houses",
+    "load_assets",
+    "rasterize_house",
+    "run",
+    "score_segmentation",
+    "shared_data_dir",
+]
+
+#: The three house files of the shared data, by short name.
+HOUSE_FILES: dict[str, str] = {
+    "2to3rooms": "houses/procthor-2to3rooms.jsonl.gz",
+    "multiroom": "houses/procthor-multiroom.jsonl.gz",
+    "objaverse": "houses/procthor-multiroom-objaverse.jsonl.gz",
+}
+
+
+def shared_data_dir() -> Path:
+    """``$STRIVE_SHARED/data/procthor`` or ``<repo>/../shared/data/procthor``."""
+    env = os.environ.get("STRIVE_SHARED")
+    if env:
+        return Path(env) / "data" / "procthor"
+    return Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "procthor"
+
+
+@dataclass(frozen=True)
+class RasterHouse:
+    """One house as an occupancy map with its ground-truth rooms.
+
+    Attributes
+    ----------
+    occupied, free : ndarray of bool, shape spec.shape
+        Occupancy (unknown = neither).
+    gt_labels : ndarray of int32, shape spec.shape
+        Ground-truth room index + 1 on free cells, 0 elsewhere.
+    spec : GridSpec
+        The grid (world x = Unity x, world y = Unity z).
+    """
+
+    occupied: NDArray[np.bool_]
+    free: NDArray[np.bool_]
+    gt_labels: NDArray[np.int32]
+    spec: GridSpec
+
+
+def load_assets(
+    path: str | os.PathLike[str] | None = None,
+) -> dict[str, tuple[float, float, float]]:
+    """``assetId -> (size_x, size_y, size_z)`` in the asset's own frame (y up), metres."""
+    p = Path(path) if path is not None else shared_data_dir() / "asset-database.json"
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise FileFormatError(f"{p}: cannot read the asset database: {exc}") from exc
+    out: dict[str, tuple[float, float, float]] = {}
+    for assets in data.values():
+        for a in assets:
+            bb = a["boundingBox"]
+            out[a["assetId"]] = (float(bb["x"]), float(bb["y"]), float(bb["z"]))
+    return out
+
+
+def iter_houses(
+    path: str | os.PathLike[str], *, limit: int | None = None
+) -> Iterator[dict[str, Any]]:
+    """Houses (parsed JSON) of one ``*.jsonl.gz`` file."""
+    with gzip.open(path, "rt", encoding="utf-8") as fh:
+        for i, line in enumerate(fh):
+            if limit is not None and i >= limit:
+                return
+            yield json.loads(line)
+
+
+def _segment_of(wall: dict[str, Any]) -> tuple[tuple[float, float], tuple[float, float]]:
+    pts: list[tuple[float, float]] = []
+    for q in wall["polygon"]:
+        xy = (float(q["x"]), float(q["z"]))
+        if not any(math.isclose(xy[0], a) and math.isclose(xy[1], b) for a, b in pts):
+            pts.append(xy)
+    if len(pts) != 2:
+        raise HouseFormatError(
+            f"wall {wall.get('id')!r}: expected 2 distinct floor points, got {len(pts)}"
+        )
+    return pts[0], pts[1]
+
+
+def _strip(
+    p0: NDArray[np.float64], p1: NDArray[np.float64], half_w: float, spec: GridSpec
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Cells whose centres lie within ``half_w`` of the segment p0-p1 (axis-aligned or not)."""
+    from skimage.draw import polygon as fill
+
+    d = p1 - p0
+    n = float(np.hypot(*d))
+    if n == 0:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    t = d / n
+    nrm = np.array([-t[1], t[0]]) * half_w
+    corners = np.stack([p0 + nrm, p1 + nrm, p1 - nrm, p0 - nrm])
+    res = spec.resolution_m
+    cols = (corners[:, 0] - spec.origin_xy[0]) / res - 0.5
+    rows = (corners[:, 1] - spec.origin_xy[1]) / res - 0.5
+    rr, cc = fill(rows, cols, shape=spec.shape)
+    return rr, cc
+
+
+def rasterize_house(
+    house: dict[str, Any],
+    assets: dict[str, tuple[float, float, float]],
+    *,
+    resolution_m: float = 0.05,
+    furniture: bool = False,
+    wall_thickness_m: float = 0.1,
+    margin_m: float = 0.5,
+) -> RasterHouse:
+    """Rasterise one ProcTHOR house into an occupancy map and ground-truth room labels.
+
+    Parameters
+    ----------
+    house : dict
+        One parsed house.
+    assets : dict
+        Footprints from :func:`load_assets`.
+    resolution_m : float
+        Cell size, metres.
+    furniture : bool
+        Mark floor-standing object footprints occupied.
+    wall_thickness_m : float
+        Thickness of the occupied wall strips, metres.
+    margin_m : float
+        Unknown border around the house, metres.
+
+    Returns
+    -------
+    RasterHouse
+    """
+    from shapely.geometry import Polygon
+
+    from strive.geometry.polygons import polygon_to_mask
+
+    try:
+        rooms = house["rooms"]
+        polys = [
+            Polygon([(float(q["x"]), float(q["z"])) for q in r["floorPolygon"]]) for r in rooms
+        ]
+        walls = {w["id"]: w for w in house["walls"]}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise HouseFormatError(f"house is missing rooms or walls: {exc}") from exc
+    xs = [c for p in polys for c in p.bounds[0::2]]
+    ys = [c for p in polys for c in p.bounds[1::2]]
+    x0, y0 = min(xs) - margin_m, min(ys) - margin_m
+    w = int(math.ceil((max(xs) + margin_m - x0) / resolution_m))
+    h = int(math.ceil((max(ys) + margin_m - y0) / resolution_m))
+    spec = GridSpec(origin_xy=(x0, y0), resolution_m=resolution_m, shape=(h, w))
+    inside = np.zeros(spec.shape, dtype=np.int32)
+    for i, p in enumerate(polys):
+        inside[polygon_to_mask(p, spec)] = i + 1
+    occupied = np.zeros(spec.shape, dtype=bool)
+    half = wall_thickness_m / 2
+    for wall in walls.values():
+        a, b = _segment_of(wall)
+        rr, cc = _strip(np.array(a), np.array(b), half, spec)
+        occupied[rr, cc] = True
+    for door in house.get("doors", []):
+        w0 = walls.get(door["wall0"])
+        if w0 is None:
+            raise HouseFormatError(f"door {door.get('id')!r}: wall0 {door['wall0']!r} not in walls")
+        s0, s1 = _segment_of(w0)
+        p0, p1 = np.array(s0), np.array(s1)
+        t = (p1 - p0) / np.hypot(*(p1 - p0))
+        lo, hi = float(door["holePolygon"][0]["x"]), float(door["holePolygon"][1]["x"])
+        rr, cc = _strip(p0 + t * lo, p0 + t * hi, half + resolution_m, spec)
+        occupied[rr, cc] = False
+    if furniture:
+        for obj in house.get("objects", []):
+            size = assets.get(obj.get("assetId", ""))
+            if size is None:
+                continue
+            sx, sy, sz = size
+            bottom = float(obj["position"]["y"]) - sy / 2
+            if bottom > 0.1:  # hung on a wall (paintings, shelves), not a floor footprint
+                continue
+            yaw = math.radians(float(obj["rotation"]["y"]))
+            cx, cz = float(obj["position"]["x"]), float(obj["position"]["z"])
+            # Unity yaw turns clockwise seen from above; local +z points to (sin, cos).
+            ex = np.array([math.cos(yaw), -math.sin(yaw)]) * sx / 2
+            ez = np.array([math.sin(yaw), math.cos(yaw)]) * sz / 2
+            c = np.array([cx, cz])
+            corners = np.stack([c + ex + ez, c - ex + ez, c - ex - ez, c + ex - ez])
+            from skimage.draw import polygon as fill
+
+            cols = (corners[:, 0] - x0) / resolution_m - 0.5
+            rows = (corners[:, 1] - y0) / resolution_m - 0.5
+            rr, cc = fill(rows, cols, shape=spec.shape)
+            occupied[rr, cc] = True
+    free = (inside > 0) & ~occupied
+    gt = np.where(free, inside, 0).astype(np.int32)
+    return RasterHouse(occupied=occupied, free=free, gt_labels=gt, spec=spec)
+
+
+def score_segmentation(
+    pred_labels: NDArray[np.integer[Any]],
+    gt_labels: NDArray[np.integer[Any]],
+    *,
+    min_region_px: int = 100,
+) -> dict[str, float]:
+    """Bormann recall/precision and matched-IoU F1 of one segmentation.
+
+    Parameters
+    ----------
+    pred_labels, gt_labels : ndarray of int, same shape
+        0 = none.
+    min_region_px : int
+        Regions of at most this many cells are ignored.
+
+    Returns
+    -------
+    dict
+        ``recall``, ``precision``, ``f1``, ``n_gt``, ``n_pred``.
+
+    Examples
+    --------
+    >>> gt = np.repeat([1, 2], 200).reshape(20, 20)
+    >>> score_segmentation(gt * 3, gt)
+    {'recall': 1.0, 'precision': 1.0, 'f1': 1.0, 'n_gt': 2, 'n_pred': 2}
+    """
+    p = np.asarray(pred_labels).astype(np.int64)
+    g = np.asarray(gt_labels).astype(np.int64)
+    pa = np.bincount(p.ravel())
+    ga = np.bincount(g.ravel())
+    p_ids = [i for i in range(1, pa.size) if pa[i] > min_region_px]
+    g_ids = [i for i in range(1, ga.size) if ga[i] > min_region_px]
+    width = int(p.max()) + 1
+    both = (p > 0) & (g > 0)
+    codes, counts = np.unique(g[both] * width + p[both], return_counts=True)
+    inter: dict[tuple[int, int], int] = {
+        (int(c) // width, int(c) % width): int(n) for c, n in zip(codes, counts, strict=True)
+    }
+    best_g = dict.fromkeys(g_ids, 0)
+    best_p = dict.fromkeys(p_ids, 0)
+    matches = 0
+    for (gi, pi), n in inter.items():
+        if gi in best_g:
+            best_g[gi] = max(best_g[gi], n)
+        if pi in best_p:
+            best_p[pi] = max(best_p[pi], n)
+        if gi in best_g and pi in best_p and n / (ga[gi] + pa[pi] - n) > 0.5:
+            matches += 1
+    recall = float(np.mean([best_g[i] / ga[i] for i in g_ids])) if g_ids else 1.0
+    precision = float(np.mean([best_p[i] / pa[i] for i in p_ids])) if p_ids else 1.0
+    denom = len(g_ids) + len(p_ids)
+    f1 = 2 * matches / denom if denom else 1.0
+    return {
+        "recall": recall,
+        "precision": precision,
+        "f1": f1,
+        "n_gt": len(g_ids),
+        "n_pred": len(p_ids),
+    }
+
+
+def evaluate(
+    files: Sequence[str] = tuple(HOUSE_FILES),
+    *,
+    furniture: bool = False,
+    limit: int | None = None,
+    params: Any = None,
+) -> dict[str, Any]:
+    """Score :func:`strive.layers.rooms.segment_occupancy` over the shared houses.
+
+    Returns
+    -------
+    dict
+        ``{"houses", "recall", "precision", "f1", "per_file": {name: {...}}}`` (means over houses
+        of the per-house scores).
+    """
+    from strive.layers.rooms import segment_occupancy
+
+    root = shared_data_dir()
+    assets = load_assets(root / "asset-database.json")
+    rows: dict[str, list[dict[str, float]]] = {}
+    for name in files:
+        rows[name] = []
+        for house in iter_houses(root / HOUSE_FILES[name], limit=limit):
+            r = rasterize_house(house, assets, furniture=furniture)
+            seg = segment_occupancy(r.occupied, r.free, r.spec, params=params)
+            rows[name].append(score_segmentation(seg.labels, r.gt_labels))
+
+    def mean(rs: list[dict[str, float]]) -> dict[str, float]:
+        return {
+            "houses": len(rs),
+            "recall": float(np.mean([x["recall"] for x in rs])),
+            "precision": float(np.mean([x["precision"] for x in rs])),
+            "f1": float(np.mean([x["f1"] for x in rs])),
+        }
+
+    all_rows = [x for rs in rows.values() for x in rs]
+    out: dict[str, Any] = mean(all_rows)
+    out["per_file"] = {k: mean(v) for k, v in rows.items() if v}
+    return out
+
+
+def run(*, quick: bool = False) -> dict[str, Any]:
+    """Accuracy entry (bare and furnished maps); ``quick`` scores 5 houses per file."""
+    limit = 5 if quick else None
+    return {
+        "bare": evaluate(furniture=False, limit=limit),
+        "furnished": evaluate(furniture=True, limit=limit),
+    }

@@ -1,0 +1,1158 @@
+"""The room layer: wall extraction, background dilation, watershed, room nodes, frontier types.
+
+The paper (appendix "Room Segmentation") builds a wall mask and a whole-scene mask, dilates the
+background step by step, marks every *small* connected component of what is left as a room seed
+(removing it from the mask), and finally floods the scene from the seeds with a watershed.
+
+Reading of "new small component" used here (documented because the paper leaves it open):
+
+* Dilating the background ``k`` times with a 3×3 cross leaves exactly the free cells whose
+  city-block (L1) distance to the background exceeds ``k``. One L1 distance transform therefore
+  gives every dilation level at once; level ``k`` is a threshold of it.
+* At each level the remaining free space splits into components. A component becomes a seed when
+  its area is inside the seed window ``[seed_min_area_m2, seed_max_area_m2]`` (the default
+  0.05–2.25 m² is the authors' 20–900 px at 0.05 m, expressed in m² so it does not depend on the
+  resolution). Components below the window are speckle pockets and are dropped (the watershed
+  still floods them).
+* A component larger than the window is also seeded in the two cases where it would otherwise
+  never pass through the window: when it disappears at the next level (a long corridor that is
+  still above the window when it is one cell thin) and when the iteration limit is reached (a hall
+  wider than ``2 * max_iterations`` cells). This is what lets large rooms get seeds.
+* Once seeded, a component's cells are removed from the eroded mask, so it cannot seed again.
+
+The watershed then runs on the negated distance transform inside the free space with the seeds as
+markers, so the boundaries between rooms fall on the narrowest part of the free space (doorways).
+
+>>> import numpy as np
+>>> from strive.core.grid import GridSpec
+>>> free = np.zeros((60, 100), dtype=bool)
+>>> free[5:55, 5:45] = True; free[5:55, 55:95] = True   # two 2.0 m x 2.5 m rooms
+>>> free[28:34, 45:55] = True                          # a 0.3 m doorway corridor
+>>> occupied = ~free
+>>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(60, 100))
+>>> seg = segment_occupancy(occupied, free, spec)
+>>> len(seg.rooms), seg.adjacency
+(2, ((1, 2),))
+>>> [round(r.area_m2, 2) for r in seg.rooms]
+[5.08, 5.08]
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pydantic import Field, model_validator
+
+from strive.core._model import FrozenModel
+from strive.core.checks import check_array, check_in_range, check_positive
+from strive.core.errors import InputError
+from strive.core.grid import GridSpec
+from strive.core.nodes import RoomNode, RoomViewpointEdge, ViewpointNode
+from strive.geometry.grid import cells_in_bounds, world_to_cell
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
+
+__all__ = [
+    "FrontierKind",
+    "RoomLayer",
+    "RoomParams",
+    "RoomRegion",
+    "RoomSegmentation",
+    "classify_frontier",
+    "match_room_ids",
+    "segment_map_arrays",
+    "segment_occupancy",
+    "segment_rooms",
+    "wall_mask_from_evidence",
+]
+
+logger = logging.getLogger(__name__)
+
+#: The two kinds of frontier cluster (paper §"Explore in Room with Early Stop").
+FrontierKind = Literal["true", "inner"]
+
+
+class RoomParams(FrozenModel):
+    """Parameters of the room segmentation (defaults: DESIGN.md §4 and the authors' code).
+
+    Attributes
+    ----------
+    max_iterations : int
+        Background dilations (3×3 cross), at most.
+    seed_min_area_m2, seed_max_area_m2 : float
+        Seed window: a remaining component of this area becomes a room seed (the authors'
+        20–900 px at 0.05 m).
+    wall_sigma_m : float
+        Gaussian smoothing of the wall-evidence histogram, metres (0 disables).
+    wall_threshold : float
+        Relative threshold: wall cells have smoothed evidence >= ``wall_threshold`` × maximum.
+    wall_min_evidence : float
+        Absolute floor on the *raw* evidence within ``wall_sigma_m``: a cell is wall only if some
+        cell that close has at least this share of wall-slice bins hit (keeps sofas and tables,
+        whose vertical extent is a fraction of the 0.2–1.6 m slice, out of the wall mask, and
+        keeps a map with no walls from thresholding noise).
+    speckle_max_area_m2 : float
+        Occupied blobs up to this area are sensor speckle, not walls (occupancy input).
+    fill_unknown_max_area_m2 : float
+        Unknown pockets enclosed by known cells up to this area are filled into the scene
+        (occupancy input: unscanned patches under furniture and sensor dropouts).
+    min_room_area_m2 : float
+        Rooms smaller than this after the watershed are merged into the neighbour they share
+        the longest border with (or dropped when they have none).
+    seed_resolution_m : float
+        Seeds and watershed are computed on a grid this coarse when the map is finer (a coarse
+        cell is free when all its cells are; the dilation count is scaled to the same depth in
+        metres), then completed at full resolution; boundaries move by at most one coarse cell.
+        Set it to the map resolution for the exact per-cell iteration.
+    merge_ratio : float
+        Neighbouring segments are merged when their shared border is longer than this × the
+        diameter of the largest disc inscribed in the smaller one (not a doorway-like
+        constriction); 0 disables the merge (the paper's plain method).
+    viewpoint_radius_m : float
+        A viewpoint outside every room is assigned to the room of the nearest labelled cell
+        within this distance, else to no room.
+    """
+
+    max_iterations: int = Field(default=100, ge=1)
+    seed_min_area_m2: float = Field(default=0.05, ge=0.0)
+    seed_max_area_m2: float = Field(default=2.25, gt=0.0)
+    wall_sigma_m: float = Field(default=0.05, ge=0.0)
+    wall_threshold: float = Field(default=0.25, gt=0.0, le=1.0)
+    wall_min_evidence: float = Field(default=0.6, ge=0.0, le=1.0)
+    speckle_max_area_m2: float = Field(default=0.01, ge=0.0)
+    fill_unknown_max_area_m2: float = Field(default=0.5, ge=0.0)
+    min_room_area_m2: float = Field(default=0.5, ge=0.0)
+    merge_ratio: float = Field(default=0.9, ge=0.0)
+    seed_resolution_m: float = Field(default=0.1, gt=0.0)
+    viewpoint_radius_m: float = Field(default=0.5, ge=0.0)
+
+    @model_validator(mode="after")
+    def _window(self) -> RoomParams:
+        if self.seed_min_area_m2 > self.seed_max_area_m2:
+            raise ValueError(
+                f"seed_min_area_m2 ({self.seed_min_area_m2}) must be <= seed_max_area_m2 "
+                f"({self.seed_max_area_m2})"
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class RoomRegion:
+    """One room of a segmentation.
+
+    Attributes
+    ----------
+    label : int
+        Its value in :attr:`RoomSegmentation.labels`.
+    area_m2 : float
+        Cell count × cell area, square metres.
+    centroid_xy : (x, y)
+        Mean of the cell centres, world metres.
+    mask : ndarray of bool, shape mask_spec.shape
+        The room's cells within its bounding box.
+    mask_spec : GridSpec
+        The grid of ``mask`` (a window of the segmentation's grid).
+    polygon : shapely.geometry.Polygon
+        Outline (exact cell boundaries, holes included) of its largest connected part, world
+        metres; computed on first access.
+    """
+
+    label: int
+    area_m2: float
+    centroid_xy: tuple[float, float]
+    mask: NDArray[np.bool_] = field(repr=False, compare=False)
+    mask_spec: GridSpec = field(repr=False, compare=False)
+
+    @cached_property
+    def polygon(self) -> Polygon:
+        """Outline of the largest connected part in world metres (empty if none)."""
+        from shapely.geometry import Polygon
+
+        from strive.geometry.polygons import mask_to_polygons
+
+        polys = mask_to_polygons(self.mask, self.mask_spec)
+        return polys[0] if polys else Polygon()
+
+
+@dataclass(frozen=True)
+class RoomSegmentation:
+    """A label image over a grid plus the rooms it holds.
+
+    Attributes
+    ----------
+    labels : ndarray of int32, shape spec.shape
+        0 where there is no room, else the room's label (1..K from the pure functions; the stable
+        ids, positive but not necessarily contiguous, from :class:`RoomLayer`).
+    spec : GridSpec
+        The grid of ``labels``.
+    rooms : tuple of RoomRegion
+        Sorted by label.
+    adjacency : tuple of (int, int)
+        Label pairs ``(a, b)``, ``a < b``, whose cells touch (8-neighbourhood): rooms one can walk
+        between through free space (a doorway or an opening); a wall between them separates them.
+    """
+
+    labels: NDArray[np.int32]
+    spec: GridSpec
+    rooms: tuple[RoomRegion, ...]
+    adjacency: tuple[tuple[int, int], ...]
+
+    def room(self, label: int) -> RoomRegion:
+        """The room with this label; :class:`InputError` if there is none."""
+        for r in self.rooms:
+            if r.label == label:
+                return r
+        raise InputError(f"label {label} is not a room of this segmentation")
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _params(params: RoomParams | None) -> RoomParams:
+    if params is None:
+        return RoomParams()
+    if not isinstance(params, RoomParams):
+        from strive.core.errors import InputTypeError
+
+        raise InputTypeError(f"params must be a RoomParams; got {type(params).__name__}")
+    return params
+
+
+def _grid(value: ArrayLike, name: str, spec: GridSpec, dtype: Any) -> NDArray[Any]:
+    return check_array(value, name, shape=spec.shape, dtype=dtype)
+
+
+def _area_px(area_m2: float, spec: GridSpec) -> float:
+    return area_m2 / spec.cell_area_m2
+
+
+def _remove_small(
+    mask: NDArray[np.bool_], max_px: float, *, connectivity: int
+) -> NDArray[np.bool_]:
+    """``mask`` without its components of at most ``max_px`` cells."""
+    import cv2
+
+    if max_px < 1 or not mask.any():
+        return mask
+    _n, lab, stats, _ = cv2.connectedComponentsWithStats(
+        mask.view(np.uint8), connectivity=connectivity
+    )
+    small = stats[:, cv2.CC_STAT_AREA] <= max_px
+    small[0] = False
+    out: NDArray[np.bool_] = mask & ~small[lab]
+    return out
+
+
+def _fill_small_holes(known: NDArray[np.bool_], max_px: float) -> NDArray[np.bool_]:
+    """Cells of ``~known`` in components (4-connected) that avoid the border and have <= max_px cells."""
+    import cv2
+
+    hole = ~known
+    if max_px < 1 or not hole.any():
+        return np.zeros_like(known)
+    _n, lab, stats, _ = cv2.connectedComponentsWithStats(hole.view(np.uint8), connectivity=4)
+    x, y, w, h, a = (stats[:, i] for i in range(5))
+    inner = (x > 0) & (y > 0) & (x + w < known.shape[1]) & (y + h < known.shape[0])
+    ok = inner & (a <= max_px)
+    ok[0] = False
+    filled: NDArray[np.bool_] = ok[lab]
+    return filled
+
+
+def _bbox(mask: NDArray[np.bool_], pad: int) -> tuple[slice, slice] | None:
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    r0 = max(int(rows[0]) - pad, 0)
+    r1 = min(int(rows[-1]) + pad + 1, mask.shape[0])
+    c0 = max(int(cols[0]) - pad, 0)
+    c1 = min(int(cols[-1]) + pad + 1, mask.shape[1])
+    return slice(r0, r1), slice(c0, c1)
+
+
+def _sub_spec(spec: GridSpec, window: tuple[slice, slice]) -> GridSpec:
+    rs, cs = window
+    res = spec.resolution_m
+    return GridSpec(
+        origin_xy=(spec.origin_xy[0] + cs.start * res, spec.origin_xy[1] + rs.start * res),
+        resolution_m=res,
+        shape=(rs.stop - rs.start, cs.stop - cs.start),
+    )
+
+
+# --------------------------------------------------------------------------- the algorithm
+
+
+def _seeds(
+    space: NDArray[np.bool_], spec: GridSpec, p: RoomParams
+) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
+    """Seed labels (int32, 0 = none) and the L1 distance of ``space`` cells to the background.
+
+    Works component by component: each component of the eroded free space that is still above
+    the seed window is a task with its own bounding box, so the work shrinks with the erosion.
+    """
+    import cv2
+
+    h, w = space.shape
+    dist = _l1_distance(space)
+    seeds = np.zeros((h, w), dtype=np.int32)
+    lo = _area_px(p.seed_min_area_m2, spec)
+    hi = _area_px(p.seed_max_area_m2, spec)
+    n_seeds = 0
+
+    def put(r0: int, c0: int, mask: NDArray[np.bool_]) -> None:
+        nonlocal n_seeds
+        n_seeds += 1
+        win = seeds[r0 : r0 + mask.shape[0], c0 : c0 + mask.shape[1]]
+        win[mask] = n_seeds
+
+    # A task: (row0, col0, mask of one component at the previous level within its bbox).
+    tasks: list[tuple[int, int, NDArray[np.bool_]]] = [(0, 0, dist > 0)]
+    for k in range(1, p.max_iterations + 1):
+        if not tasks:
+            break
+        nxt: list[tuple[int, int, NDArray[np.bool_]]] = []
+        for r0, c0, mask in tasks:
+            hh, ww = mask.shape
+            level = mask & (dist[r0 : r0 + hh, c0 : c0 + ww] > k)
+            n, lab, stats, _ = cv2.connectedComponentsWithStats(
+                level.view(np.uint8), connectivity=8
+            )
+            if n == 1:  # the component vanishes at this level: seed it as it was
+                if mask.sum() >= lo:
+                    put(r0, c0, mask)
+                continue
+            for i in range(1, n):
+                x, y, bw, bh, area = (int(v) for v in stats[i])
+                if area > hi and k < p.max_iterations:
+                    nxt.append((r0 + y, c0 + x, lab[y : y + bh, x : x + bw] == i))
+                elif area >= lo:
+                    put(r0 + y, c0 + x, lab[y : y + bh, x : x + bw] == i)
+        tasks = nxt
+    return seeds, dist
+
+
+def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
+    """Merge labels smaller than ``min_px`` cells into the neighbour they touch most."""
+    if min_px < 1:
+        return labels
+    n = int(labels.max())
+    if n == 0:
+        return labels
+    counts = np.bincount(labels.ravel(), minlength=n + 1)
+    small = np.flatnonzero((counts[1:] > 0) & (counts[1:] < min_px)) + 1
+    if small.size == 0:
+        return labels
+    pairs = _touching_pairs(labels, counted=True)
+    target = np.arange(n + 1)
+    order = small[np.argsort(counts[small])]
+    for s in order:
+        best, best_n = 0, 0
+        for (a, b), c in pairs.items():
+            if s in (a, b):
+                other = b if a == s else a
+                if c > best_n and counts[other] >= min_px:
+                    best, best_n = other, c
+        target[s] = best
+    out: NDArray[np.int32] = target[labels].astype(np.int32)
+    return out
+
+
+def _merge_open(
+    labels: NDArray[np.int32], space: NDArray[np.bool_], ratio: float
+) -> NDArray[np.int32]:
+    """Merge neighbours whose shared border is not a constriction (not door-like).
+
+    A border between two segments is door-like when it is narrow compared with the segments on
+    both sides: its length (4-neighbour contacts) is at most ``ratio`` × the diameter of the
+    largest disc inscribed in the smaller segment. L-shaped rooms, rooms split by furniture and
+    the arms of open halls share borders as wide as the arm itself and are merged.
+    """
+    import cv2
+    from scipy import ndimage as ndi
+
+    n = int(labels.max())
+    if n < 2:
+        return labels
+    pad = np.zeros((space.shape[0] + 2, space.shape[1] + 2), dtype=np.uint8)
+    pad[1:-1, 1:-1] = space
+    dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_5)[1:-1, 1:-1]
+
+    radius = np.zeros(n + 1)
+    for i, box in enumerate(ndi.find_objects(labels, max_label=n)):
+        if box is not None:
+            radius[i + 1] = float(dist[box][labels[box] == i + 1].max())
+    contacts: dict[tuple[int, int], int] = {}
+    for u, v in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
+        m = (u != v) & (u > 0) & (v > 0)
+        if not m.any():
+            continue
+        lo = np.minimum(u[m], v[m]).astype(np.int64)
+        hi = np.maximum(u[m], v[m]).astype(np.int64)
+        codes, cnt = np.unique(lo * (n + 1) + hi, return_counts=True)
+        for code, c in zip(codes.tolist(), cnt.tolist(), strict=True):
+            key = (code // (n + 1), code % (n + 1))
+            contacts[key] = contacts.get(key, 0) + c
+    parent = list(range(n + 1))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    while True:
+        best, best_score = None, ratio
+        for (a, b), c in contacts.items():
+            score = c / max(2.0 * min(radius[a], radius[b]), 1.0)
+            if score > best_score:
+                best, best_score = (a, b), score
+        if best is None:
+            break
+        a, b = best
+        parent[b] = a
+        radius[a] = max(radius[a], radius[b])
+        merged: dict[tuple[int, int], int] = {}
+        for (x, y), c in contacts.items():
+            x, y = find(x), find(y)
+            if x != y:
+                key = (min(x, y), max(x, y))
+                merged[key] = merged.get(key, 0) + c
+        contacts = merged
+    lut = np.array([find(i) for i in range(n + 1)], dtype=np.int32)
+    out: NDArray[np.int32] = lut[labels]
+    return out
+
+
+def _touching_pairs(
+    labels: NDArray[np.int32], *, counted: bool = False
+) -> dict[tuple[int, int], int]:
+    """Label pairs 8-adjacent in ``labels`` (both > 0) with the number of touching cell pairs."""
+    out: dict[tuple[int, int], int] = {}
+    n = int(labels.max()) + 1
+    for a, b in (
+        (labels[:, :-1], labels[:, 1:]),
+        (labels[:-1, :], labels[1:, :]),
+        (labels[:-1, :-1], labels[1:, 1:]),
+        (labels[:-1, 1:], labels[1:, :-1]),
+    ):
+        m = (a != b) & (a > 0) & (b > 0)
+        if not m.any():
+            continue
+        lo = np.minimum(a[m], b[m]).astype(np.int64)
+        hi = np.maximum(a[m], b[m]).astype(np.int64)
+        codes, cnt = np.unique(lo * n + hi, return_counts=True)
+        for code, c in zip(codes.tolist(), cnt.tolist(), strict=True):
+            key = (code // n, code % n)
+            out[key] = out.get(key, 0) + c
+    return out
+
+
+def _relabel(labels: NDArray[np.int32]) -> NDArray[np.int32]:
+    """Renumber positive labels to 1..K, ordered by the lower-left corner of their bounding box."""
+    from scipy import ndimage as ndi
+
+    n = int(labels.max())
+    if n == 0:
+        return labels
+    boxes = ndi.find_objects(labels, max_label=n)
+    present = [(b[0].start, b[1].start, i + 1) for i, b in enumerate(boxes) if b is not None]
+    present.sort()
+    lut = np.zeros(n + 1, dtype=np.int32)
+    for new, (_, _, old) in enumerate(present, start=1):
+        lut[old] = new
+    out: NDArray[np.int32] = lut[labels]
+    return out
+
+
+def _regions(labels: NDArray[np.int32], spec: GridSpec) -> tuple[RoomRegion, ...]:
+    from scipy import ndimage as ndi
+
+    n = int(labels.max())
+    if n == 0:
+        return ()
+    out = []
+    res = spec.resolution_m
+    x0, y0 = spec.origin_xy
+    for i, box in enumerate(ndi.find_objects(labels, max_label=n)):
+        if box is None:
+            continue
+        m = labels[box] == i + 1
+        rr, cc = np.nonzero(m)
+        out.append(
+            RoomRegion(
+                label=i + 1,
+                area_m2=rr.size * spec.cell_area_m2,
+                centroid_xy=(
+                    float(x0 + (box[1].start + cc.mean() + 0.5) * res),
+                    float(y0 + (box[0].start + rr.mean() + 0.5) * res),
+                ),
+                mask=m,
+                mask_spec=_sub_spec(spec, (box[0], box[1])),
+            )
+        )
+    return tuple(out)
+
+
+def _finish(labels: NDArray[np.int32], spec: GridSpec) -> RoomSegmentation:
+    pairs = _touching_pairs(labels)
+    return RoomSegmentation(
+        labels=labels,
+        spec=spec,
+        rooms=_regions(labels, spec),
+        adjacency=tuple(sorted(pairs)),
+    )
+
+
+def _l1_distance(space: NDArray[np.bool_]) -> NDArray[np.float32]:
+    """City-block distance of each cell of ``space`` to the nearest non-space cell (or edge)."""
+    import cv2
+
+    h, w = space.shape
+    pad = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    pad[1:-1, 1:-1] = space
+    out: NDArray[np.float32] = np.ascontiguousarray(
+        cv2.distanceTransform(pad, cv2.DIST_L1, 3)[1:-1, 1:-1]
+    )
+    return out
+
+
+def _seed_and_flood(
+    space: NDArray[np.bool_], spec: GridSpec, p: RoomParams
+) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
+    """Watershed labels of ``space`` and its L1 distance.
+
+    When ``seed_resolution_m`` is at least twice the map resolution, seeds and watershed are
+    computed on that coarser grid (a coarse cell is free when all its cells are; the dilation
+    count is scaled so that the erosion depth in metres is the same), the labels are upsampled,
+    and the cells the coarse grid could not hold (beside walls, in gaps narrower than a coarse
+    cell) are flooded at full resolution. Boundaries move by at most one coarse cell.
+    """
+    f = int(round(p.seed_resolution_m / spec.resolution_m))
+    dist = _l1_distance(space)
+    if f < 2:
+        seeds, _ = _seeds(space, spec, p)
+        return _flood(seeds, dist, space), dist
+    h, w = space.shape
+    H, W = -(-h // f), -(-w // f)
+    padded = np.zeros((H * f, W * f), dtype=bool)
+    padded[:h, :w] = space
+    coarse = np.ascontiguousarray(padded.reshape(H, f, W, f).all(axis=(1, 3)))
+    cspec = GridSpec(origin_xy=spec.origin_xy, resolution_m=spec.resolution_m * f, shape=(H, W))
+    cp = p.model_copy(update={"max_iterations": max(-(-p.max_iterations // f), 1)})
+    cseeds, cdist = _seeds(coarse, cspec, cp)
+    clab = _flood(cseeds, cdist, coarse)
+    init = np.repeat(np.repeat(clab, f, axis=0), f, axis=1)[:h, :w]
+    init = np.where(space, init, 0).astype(np.int32)
+    return _flood(init, dist, space), dist
+
+
+def _flood(
+    seeds: NDArray[np.int32], dist: NDArray[np.float32], space: NDArray[np.bool_]
+) -> NDArray[np.int32]:
+    """Watershed of ``-dist`` from ``seeds`` inside ``space`` (4-connected priority flood).
+
+    Cells are visited from the deepest distance level to the shallowest; a cell takes the label
+    of a labelled 4-neighbour (the larger on ties), and cells of one level are swept until no
+    more change, so a level is flooded completely before the next. Cells that no seed reaches
+    through ``space`` stay 0.
+    """
+    h, w = space.shape
+    W = w + 2
+    lab = np.zeros((h + 2, W), dtype=np.int32)
+    lab[1:-1, 1:-1] = seeds
+    flat = lab.ravel()
+    todo = np.zeros((h + 2, W), dtype=bool)
+    todo[1:-1, 1:-1] = space & (seeds == 0)
+    idx = np.flatnonzero(todo).astype(np.int32)
+    if idx.size == 0:
+        return seeds.copy()
+    dpad = np.zeros((h + 2, W), dtype=np.int32)
+    dpad[1:-1, 1:-1] = dist
+    key = dpad.ravel()[idx]
+    top = int(key.max())
+    depth = (top - key).astype(np.uint16)
+    idx = idx[np.argsort(depth, kind="stable")]
+    ends = np.cumsum(np.bincount(depth, minlength=top + 1)).tolist()
+    start = 0
+    pending = np.empty(0, dtype=np.int32)
+    for end in ends:
+        cand = np.concatenate([pending, idx[start:end]]) if pending.size else idx[start:end]
+        start = end
+        while cand.size:
+            m = np.maximum(
+                np.maximum(flat[cand - 1], flat[cand + 1]),
+                np.maximum(flat[cand - W], flat[cand + W]),
+            )
+            got = m > 0
+            n_got = int(np.count_nonzero(got))
+            if n_got == 0:
+                break
+            if n_got == cand.size:
+                flat[cand] = m
+                cand = cand[:0]
+                break
+            flat[cand[got]] = m[got]
+            cand = cand[~got]
+        pending = cand
+    out: NDArray[np.int32] = np.ascontiguousarray(lab[1:-1, 1:-1])
+    return out
+
+
+def _segment_labels(
+    wall: NDArray[np.bool_], scene: NDArray[np.bool_], spec: GridSpec, p: RoomParams
+) -> NDArray[np.int32]:
+    labels = np.zeros(spec.shape, dtype=np.int32)
+    space = scene & ~wall
+    box = _bbox(space, 1)
+    if box is None:
+        return labels
+    sub_space = np.ascontiguousarray(space[box])
+    sub_spec = _sub_spec(spec, box)
+    flooded, _ = _seed_and_flood(sub_space, sub_spec, p)
+    if not flooded.any():
+        return labels
+    flooded = _merge_small(flooded, _area_px(p.min_room_area_m2, spec))
+    if p.merge_ratio > 0:
+        flooded = _merge_open(flooded, sub_space, p.merge_ratio)
+    labels[box] = flooded
+    return _relabel(labels)
+
+
+def segment_rooms(
+    wall_mask: ArrayLike,
+    scene_mask: ArrayLike,
+    spec: GridSpec,
+    *,
+    params: RoomParams | None = None,
+) -> RoomSegmentation:
+    """Segment a scene into rooms by background dilation and watershed (the paper's method).
+
+    Parameters
+    ----------
+    wall_mask : array_like of bool, shape spec.shape
+        Wall cells.
+    scene_mask : array_like of bool, shape spec.shape
+        The whole scene (walls included or not); everything else is background.
+    spec : GridSpec
+        The grid of both masks.
+    params : RoomParams, optional
+        Defaults from DESIGN.md §4.
+
+    Returns
+    -------
+    RoomSegmentation
+        Labels 1..K over ``scene_mask & ~wall_mask`` (0 on walls and background).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from strive.core.grid import GridSpec
+    >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(40, 40))
+    >>> wall = np.zeros((40, 40), dtype=bool); wall[:, 20] = True
+    >>> seg = segment_rooms(wall, np.ones((40, 40), dtype=bool), spec)
+    >>> [r.label for r in seg.rooms], seg.adjacency
+    ([1, 2], ())
+    """
+    p = _params(params)
+    wall = _grid(wall_mask, "wall_mask", spec, bool)
+    scene = _grid(scene_mask, "scene_mask", spec, bool)
+    return _finish(_segment_labels(wall, scene, spec, p), spec)
+
+
+def segment_occupancy(
+    occupied: ArrayLike,
+    free: ArrayLike,
+    spec: GridSpec,
+    *,
+    params: RoomParams | None = None,
+) -> RoomSegmentation:
+    """Segment a robot occupancy map (unknown = neither occupied nor free) into rooms.
+
+    Occupied blobs up to ``speckle_max_area_m2`` are treated as free (sensor speckle); unknown
+    pockets enclosed by known cells up to ``fill_unknown_max_area_m2`` are filled into the free
+    space; every other occupied cell is a wall and every other unknown cell is background.
+
+    Parameters
+    ----------
+    occupied, free : array_like of bool, shape spec.shape
+        Occupied and free cells (disjoint; a cell that is both counts as occupied).
+    spec : GridSpec
+        The grid.
+    params : RoomParams, optional
+        Defaults from DESIGN.md §4.
+
+    Returns
+    -------
+    RoomSegmentation
+        Labels 1..K over the free space.
+    """
+    p = _params(params)
+    occ = _grid(occupied, "occupied", spec, bool)
+    fr = _grid(free, "free", spec, bool) & ~occ
+    wall = _remove_small(occ, _area_px(p.speckle_max_area_m2, spec), connectivity=8)
+    known = fr | occ
+    space = (fr | (occ & ~wall)) | _fill_small_holes(
+        known, _area_px(p.fill_unknown_max_area_m2, spec)
+    )
+    return _finish(_segment_labels(wall, space, spec, p), spec)
+
+
+def wall_mask_from_evidence(
+    wall_evidence: ArrayLike, spec: GridSpec, *, params: RoomParams | None = None
+) -> NDArray[np.bool_]:
+    """Wall cells of a 2.5-D map from its wall-slice evidence.
+
+    The evidence (share of wall-slice height bins hit, in [0, 1]) is smoothed with a Gaussian
+    of ``wall_sigma_m`` and thresholded at ``wall_threshold`` × its maximum (the paper's
+    histogram rule); a cell also needs raw evidence >= ``wall_min_evidence`` somewhere within
+    ``wall_sigma_m`` (an absolute floor, possible because the evidence is already normalised).
+
+    Parameters
+    ----------
+    wall_evidence : array_like of float, shape spec.shape
+        In [0, 1]; NaN counts as 0.
+    spec : GridSpec
+        The grid.
+    params : RoomParams, optional
+        Thresholds.
+
+    Returns
+    -------
+    ndarray of bool, shape spec.shape
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from strive.core.grid import GridSpec
+    >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(5, 9))
+    >>> ev = np.zeros((5, 9)); ev[:, 4] = 1.0; ev[:, 1] = 0.4   # a wall and a sofa back
+    >>> wall_mask_from_evidence(ev, spec)[2].astype(int).tolist()
+    [0, 0, 0, 1, 1, 1, 0, 0, 0]
+    """
+    import cv2
+
+    p = _params(params)
+    ev = _grid(wall_evidence, "wall_evidence", spec, np.float32)
+    ev = np.nan_to_num(ev, nan=0.0).clip(0.0, 1.0)
+    sigma_px = p.wall_sigma_m / spec.resolution_m
+    if sigma_px > 0:
+        smooth = cv2.GaussianBlur(ev, (0, 0), sigmaX=sigma_px, borderType=cv2.BORDER_CONSTANT)
+        r = max(int(round(sigma_px)), 1)
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        near_max = cv2.dilate(ev, k)
+    else:
+        smooth, near_max = ev, ev
+    top = float(smooth.max()) if smooth.size else 0.0
+    if top <= 0:
+        return np.zeros(spec.shape, dtype=bool)
+    out: NDArray[np.bool_] = (smooth >= p.wall_threshold * top) & (near_max >= p.wall_min_evidence)
+    return out
+
+
+def segment_map_arrays(
+    wall_evidence: ArrayLike,
+    observed: ArrayLike,
+    obstacle: ArrayLike,
+    free: ArrayLike,
+    spec: GridSpec,
+    *,
+    params: RoomParams | None = None,
+) -> RoomSegmentation:
+    """Segment the 2.5-D map (``strive.mapping.OccupancyMap`` arrays) into rooms.
+
+    Walls come from :func:`wall_mask_from_evidence`; the scene is every observed cell, so
+    furniture (obstacles that are not walls) lies inside rooms and cannot split them, and small
+    unobserved pockets enclosed by observed cells (occlusion shadows) are filled into the scene.
+
+    Parameters
+    ----------
+    wall_evidence : array_like of float, shape spec.shape
+    observed, obstacle, free : array_like of bool, shape spec.shape
+    spec : GridSpec
+    params : RoomParams, optional
+
+    Returns
+    -------
+    RoomSegmentation
+    """
+    p = _params(params)
+    obs = _grid(observed, "observed", spec, bool)
+    _grid(obstacle, "obstacle", spec, bool)
+    fr = _grid(free, "free", spec, bool)
+    wall = wall_mask_from_evidence(wall_evidence, spec, params=p)
+    scene = obs | fr
+    scene = scene | _fill_small_holes(scene | wall, _area_px(p.fill_unknown_max_area_m2, spec))
+    return _finish(_segment_labels(wall, scene, spec, p), spec)
+
+
+# --------------------------------------------------------------------------- frontiers
+
+
+def classify_frontier(
+    points_xy: ArrayLike,
+    labels: ArrayLike,
+    spec: GridSpec,
+    *,
+    blocked: ArrayLike | None = None,
+    inner_share: float = 0.6,
+    margin_m: float = 0.1,
+    max_hole_area_m2: float = 1.5,
+) -> FrontierKind:
+    """Whether a frontier cluster is *true* (room boundary) or *inner* (occlusion inside a room).
+
+    Rule: the *room masks* are the labelled cells plus the unknown pockets they enclose, where a
+    pocket is a component of cells that are neither labelled nor ``blocked`` (walls, furniture),
+    does not touch the grid border and has at most ``max_hole_area_m2`` (a shadow behind a sofa,
+    bounded by room, sofa and wall). A frontier cell lies *inside* when every cell within
+    ``margin_m`` of it is in the room masks or blocked: a frontier looking into open unknown
+    space (a doorway, the unseen part of a room, beyond the map edge) is on a room boundary. The
+    cluster is inner when more than ``inner_share`` of its cells are inside.
+
+    Parameters
+    ----------
+    points_xy : array_like, shape (N, 2)
+        World ``(x, y)`` of the cluster's cells, metres.
+    labels : array_like of int, shape spec.shape
+        Room labels (0 = no room).
+    spec : GridSpec
+        The grid of ``labels``.
+    blocked : array_like of bool, shape spec.shape, optional
+        Walls and obstacles, which enclose pockets together with the rooms.
+    inner_share : float
+        Share of inside cells above which the cluster is inner (paper: 0.6).
+    margin_m : float
+        Neighbourhood radius that must be room or blocked, metres.
+    max_hole_area_m2 : float
+        Largest enclosed unknown pocket counted as part of a room.
+
+    Returns
+    -------
+    {'true', 'inner'}
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from strive.core.grid import GridSpec
+    >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.1, shape=(20, 20))
+    >>> lab = np.zeros((20, 20), dtype=np.int32); lab[2:18, 2:18] = 1
+    >>> lab[9:11, 9:11] = 0                      # an unseen pocket in the middle of the room
+    >>> classify_frontier([[0.85, 0.95], [0.85, 1.05]], lab, spec)
+    'inner'
+    >>> classify_frontier([[0.25, 0.95], [0.25, 1.05]], lab, spec)   # at the room's edge
+    'true'
+    """
+    pts = check_array(points_xy, "points_xy", ndim=2, dtype=np.float64, finite=True)
+    if pts.shape[1] != 2:
+        raise InputError(f"points_xy must have shape (N, 2); got shape {pts.shape}")
+    share = check_in_range(inner_share, "inner_share", 0.0, 1.0)
+    margin = check_positive(margin_m, "margin_m", allow_zero=True)
+    check_positive(max_hole_area_m2, "max_hole_area_m2", allow_zero=True)
+    lab = check_array(labels, "labels", shape=spec.shape)
+    blk = (
+        np.zeros(spec.shape, dtype=bool)
+        if blocked is None
+        else check_array(blocked, "blocked", shape=spec.shape, dtype=bool)
+    )
+    if pts.shape[0] == 0:
+        return "true"
+    inside = _inside_mask(lab > 0, blk, spec, margin, max_hole_area_m2)
+    cells = world_to_cell(pts, spec)
+    ok = cells_in_bounds(cells, spec)
+    hits = np.zeros(len(cells), dtype=bool)
+    hits[ok] = inside[cells[ok, 0], cells[ok, 1]]
+    return "inner" if hits.mean() > share else "true"
+
+
+def _inside_mask(
+    room: NDArray[np.bool_],
+    blocked: NDArray[np.bool_],
+    spec: GridSpec,
+    margin_m: float,
+    max_hole_area_m2: float,
+) -> NDArray[np.bool_]:
+    import cv2
+
+    solid = room | blocked
+    rooms = room | _fill_small_holes(solid, _area_px(max_hole_area_m2, spec))
+    ok: NDArray[Any] = (rooms | blocked).view(np.uint8)
+    r = int(np.ceil(margin_m / spec.resolution_m - 1e-9))
+    if r > 0:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        ok = cv2.erode(ok, k, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    out: NDArray[np.bool_] = ok.astype(bool) & rooms
+    return out
+
+
+# --------------------------------------------------------------------------- stable ids
+
+
+def _shift_into(
+    old: NDArray[np.int32], old_spec: GridSpec, new_spec: GridSpec
+) -> NDArray[np.int32]:
+    """``old`` labels resampled into ``new_spec`` (same resolution; origins differ by whole cells)."""
+    res = new_spec.resolution_m
+    if not np.isclose(old_spec.resolution_m, res):
+        raise InputError(
+            f"spec.resolution_m changed from {old_spec.resolution_m} to {res}; the room layer "
+            "needs one resolution"
+        )
+    dr = int(round((old_spec.origin_xy[1] - new_spec.origin_xy[1]) / res))
+    dc = int(round((old_spec.origin_xy[0] - new_spec.origin_xy[0]) / res))
+    out = np.zeros(new_spec.shape, dtype=np.int32)
+    h, w = old.shape
+    r0, c0 = max(dr, 0), max(dc, 0)
+    r1, c1 = min(dr + h, new_spec.shape[0]), min(dc + w, new_spec.shape[1])
+    if r1 > r0 and c1 > c0:
+        out[r0:r1, c0:c1] = old[r0 - dr : r1 - dr, c0 - dc : c1 - dc]
+    return out
+
+
+def match_room_ids(
+    new_labels: ArrayLike, old_labels: ArrayLike, *, min_overlap: float = 0.2
+) -> dict[int, int]:
+    """Match new labels to old ones by overlap (one to one, greedily by overlapping cells).
+
+    A new label maps to the old label it shares the most cells with, provided the shared cells
+    are at least ``min_overlap`` of the smaller of the two; pairs are taken in order of shared
+    cells so that when a room splits the larger part keeps the id and when two merge the id of
+    the larger overlap survives.
+
+    Parameters
+    ----------
+    new_labels, old_labels : array_like of int, same shape
+        Label images on the same grid (0 = none).
+    min_overlap : float
+        Least share of the smaller region that must overlap.
+
+    Returns
+    -------
+    dict
+        ``{new_label: old_label}`` for matched labels only.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> old = np.array([[1, 1, 2, 2]]); new = np.array([[5, 5, 5, 7]])
+    >>> match_room_ids(new, old)
+    {5: 1, 7: 2}
+    """
+    a = check_array(new_labels, "new_labels", ndim=2, dtype=np.int64)
+    b = check_array(old_labels, "old_labels", shape=a.shape, dtype=np.int64)
+    share = check_in_range(min_overlap, "min_overlap", 0.0, 1.0)
+    m = (a > 0) & (b > 0)
+    if not m.any():
+        return {}
+    na = np.bincount(a.ravel())
+    nb = np.bincount(b.ravel())
+    width = int(b.max()) + 1
+    codes, counts = np.unique(a[m] * width + b[m], return_counts=True)
+    order = np.argsort(-counts, kind="stable")
+    used_new: set[int] = set()
+    used_old: set[int] = set()
+    out: dict[int, int] = {}
+    for i in order.tolist():
+        x, y = divmod(int(codes[i]), width)
+        if x in used_new or y in used_old:
+            continue
+        if counts[i] < share * min(na[x], nb[y]):
+            continue
+        out[x] = y
+        used_new.add(x)
+        used_old.add(y)
+    return out
+
+
+class RoomLayer:
+    """The incremental room layer: re-segments the growing map and keeps room ids stable.
+
+    Ids are what the VLM sees ("Room 3"): small positive integers, kept by overlap matching
+    (:func:`match_room_ids`) from one update to the next and never reused for another room.
+
+    Parameters
+    ----------
+    params : RoomParams, optional
+        Segmentation parameters.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from strive.core.grid import GridSpec
+    >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(40, 80))
+    >>> ev = np.zeros((40, 80), dtype=np.float32); ev[:, 40] = 1.0; ev[18:24, 40] = 0.0
+    >>> seen = np.ones((40, 80), dtype=bool)
+    >>> layer = RoomLayer()
+    >>> seg = layer.update(wall_evidence=ev, observed=seen, obstacle=ev > 0, free=ev == 0, spec=spec)
+    >>> len(seg.rooms), layer.room_at((0.5, 1.0)), layer.room_at((3.5, 1.0))
+    (2, 1, 2)
+    """
+
+    def __init__(self, params: RoomParams | None = None) -> None:
+        self._params = _params(params)
+        self._seg: RoomSegmentation | None = None
+        self._blocked: NDArray[np.bool_] | None = None
+        self._next_id = 1
+
+    @property
+    def params(self) -> RoomParams:
+        """The segmentation parameters."""
+        return self._params
+
+    @property
+    def segmentation(self) -> RoomSegmentation | None:
+        """The latest segmentation (labels are stable ids), or None before the first update."""
+        return self._seg
+
+    def update(
+        self,
+        *,
+        wall_evidence: ArrayLike,
+        observed: ArrayLike,
+        obstacle: ArrayLike,
+        free: ArrayLike,
+        spec: GridSpec,
+    ) -> RoomSegmentation:
+        """Re-segment the map and return the segmentation with stable ids as labels.
+
+        The grid may have grown since the last call (its origin shifts by whole cells); the work
+        is limited to the bounding box of the observed cells.
+        """
+        seg = segment_map_arrays(wall_evidence, observed, obstacle, free, spec, params=self._params)
+        obst = _grid(obstacle, "obstacle", spec, bool)
+        self._blocked = obst | wall_mask_from_evidence(wall_evidence, spec, params=self._params)
+        return self._adopt(seg)
+
+    def update_segmentation(
+        self, seg: RoomSegmentation, *, blocked: ArrayLike | None = None
+    ) -> RoomSegmentation:
+        """Adopt a segmentation made elsewhere (e.g. :func:`segment_occupancy`) with stable ids."""
+        self._blocked = (
+            None if blocked is None else _grid(blocked, "blocked", seg.spec, bool).copy()
+        )
+        return self._adopt(seg)
+
+    def _adopt(self, seg: RoomSegmentation) -> RoomSegmentation:
+        new = seg.labels
+        mapping: dict[int, int] = {}
+        if self._seg is not None:
+            old = _shift_into(self._seg.labels, self._seg.spec, seg.spec)
+            mapping = match_room_ids(new, old)
+        lut = np.zeros(int(new.max()) + 1, dtype=np.int32)
+        for r in seg.rooms:
+            if r.label in mapping:
+                lut[r.label] = mapping[r.label]
+            else:
+                lut[r.label] = self._next_id
+                self._next_id += 1
+        labels = lut[new]
+        rooms = tuple(
+            sorted(
+                (replace(r, label=int(lut[r.label])) for r in seg.rooms),
+                key=lambda r: r.label,
+            )
+        )
+        adjacency = tuple(
+            sorted(
+                {
+                    (min(int(lut[a]), int(lut[b])), max(int(lut[a]), int(lut[b])))
+                    for a, b in seg.adjacency
+                }
+            )
+        )
+        self._seg = RoomSegmentation(labels=labels, spec=seg.spec, rooms=rooms, adjacency=adjacency)
+        return self._seg
+
+    def _require(self) -> RoomSegmentation:
+        if self._seg is None:
+            raise InputError("the room layer has no segmentation yet; call update() first")
+        return self._seg
+
+    def room_at(self, xy: ArrayLike) -> int | None:
+        """The room id at world ``(x, y)``, or None outside every room (and outside the grid)."""
+        seg = self._seg
+        if seg is None:
+            return None
+        p = check_array(xy, "xy", shape=(2,), dtype=np.float64, finite=True)
+        cell = world_to_cell(p, seg.spec)
+        if not bool(cells_in_bounds(cell, seg.spec)):
+            return None
+        lab = int(seg.labels[cell[0], cell[1]])
+        return lab or None
+
+    def _assign(self, xy: NDArray[np.float64]) -> int | None:
+        seg = self._require()
+        spec = seg.spec
+        cell = world_to_cell(xy, spec)
+        r = int(np.ceil(self._params.viewpoint_radius_m / spec.resolution_m))
+        r0, c0 = int(cell[0]) - r, int(cell[1]) - r
+        win = seg.labels[max(r0, 0) : max(r0 + 2 * r + 1, 0), max(c0, 0) : max(c0 + 2 * r + 1, 0)]
+        if win.size == 0 or not win.any():
+            return None
+        if cells_in_bounds(cell, spec) and seg.labels[cell[0], cell[1]] > 0:
+            return int(seg.labels[cell[0], cell[1]])
+        rr, cc = np.nonzero(win)
+        d2 = (rr + max(r0, 0) - cell[0]) ** 2 + (cc + max(c0, 0) - cell[1]) ** 2
+        i = int(np.argmin(d2))
+        if d2[i] * spec.resolution_m**2 > self._params.viewpoint_radius_m**2 + 1e-12:
+            return None
+        return int(win[rr[i], cc[i]])
+
+    def nodes(
+        self,
+        viewpoints: Sequence[ViewpointNode],
+        viewpoint_has_true_frontier: Mapping[int, bool],
+    ) -> tuple[tuple[RoomNode, ...], tuple[RoomViewpointEdge, ...]]:
+        """Room nodes and room–viewpoint edges for the current segmentation.
+
+        A viewpoint belongs to the room under it, else to the room of the nearest labelled cell
+        within ``viewpoint_radius_m``, else to none. A room is explored (state 1) iff none of its
+        viewpoints has a true frontier (a viewpoint missing from ``viewpoint_has_true_frontier``
+        falls back to its own ``has_true_frontier``); a room with no viewpoint is unexplored.
+        """
+        seg = self._require()
+        members: dict[int, list[int]] = {r.label: [] for r in seg.rooms}
+        edges: list[RoomViewpointEdge] = []
+        for vp in viewpoints:
+            room = self._assign(np.asarray(vp.position[:2], dtype=np.float64))
+            if room is None or room not in members:
+                continue
+            members[room].append(vp.id)
+            edges.append(RoomViewpointEdge(room_id=room, viewpoint_id=vp.id))
+        flags = {
+            vp.id: bool(viewpoint_has_true_frontier.get(vp.id, vp.has_true_frontier))
+            for vp in viewpoints
+        }
+        nodes = []
+        for r in seg.rooms:
+            vps = members[r.label]
+            explored = bool(vps) and not any(flags[v] for v in vps)
+            ring = (
+                tuple((float(x), float(y)) for x, y in list(r.polygon.exterior.coords)[:-1])
+                if not r.polygon.is_empty
+                else ()
+            )
+            nodes.append(
+                RoomNode(
+                    id=r.label,
+                    polygon=ring,
+                    area_m2=r.area_m2,
+                    centroid=r.centroid_xy,
+                    explored=explored,
+                )
+            )
+        return tuple(nodes), tuple(edges)
+
+    def classify_frontier(self, points_xy: ArrayLike, *, inner_share: float = 0.6) -> FrontierKind:
+        """Classify a frontier cluster on the current segmentation (see :func:`classify_frontier`)."""
+        seg = self._require()
+        return classify_frontier(
+            points_xy, seg.labels, seg.spec, blocked=self._blocked, inner_share=inner_share
+        )
