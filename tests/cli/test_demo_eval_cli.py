@@ -1,0 +1,95 @@
+"""``strive demo`` and ``strive eval`` end to end, and their bad-input contract."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+
+def _strive(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "strive.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_demo_on_a_procedural_house_writes_the_three_files(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    r = _strive("demo", "--seed", "1", "--max-steps", "200", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((out / "episode.json").read_text())
+    m = doc["metrics"]
+    for key in ("success", "spl", "soft_spl", "dtg_m", "steps", "vlm_calls", "prompt_tokens"):
+        assert key in m
+    assert len(doc["log"]) == m["steps"]
+    assert doc["config"]["vlm"] == "offline"
+    prompts = [json.loads(x) for x in (out / "prompts.jsonl").read_text().splitlines()]
+    assert len(prompts) == len(doc["decisions"])
+    for p in prompts:
+        assert p["requests"] and p["responses"]
+        assert p["purpose"] in {"next_room", "early_stop", "verify", "reverify", "viewpoint"}
+    png = (out / "map.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".demo.")]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("--target", "unicorn"), "--target must be one of"),
+        (("--houses", "/nonexistent/houses.jsonl"), "no such file"),
+        (("--max-steps", "0"), "--max-steps must be >= 1"),
+        (("--detector", "psychic"), "invalid choice"),
+    ],
+)
+def test_demo_bad_input_exits_2_with_one_line(
+    tmp_path: Path, args: tuple[str, ...], needle: str
+) -> None:
+    out = tmp_path / "out"
+    r = _strive("demo", *args, "--out", str(out))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_eval_bad_houses_exit_2_and_write_nothing(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("{not json\n")
+    out = tmp_path / "eval"
+    r = _strive("eval", "--houses", str(bad), "--episodes", "1", "--out", str(out))
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert str(bad) in r.stderr or "bad.jsonl" in r.stderr
+    assert not (out / "episodes.jsonl").exists()
+
+
+def test_eval_small_run_prints_a_table_and_writes_the_summary(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    r = _strive(
+        "eval",
+        "--episodes",
+        "1",
+        "--policy",
+        "frontier",
+        "--policy",
+        "strive",
+        "--detector",
+        "perfect",
+        "--max-steps",
+        "60",
+        "--procedural-houses",
+        "2",
+        "--out",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["policies"]) == ["frontier", "strive"]
+    assert "frontier" in r.stdout
+    assert (out / "summary.png").exists()
