@@ -1,9 +1,13 @@
-"""The import direction of DESIGN.md §2, enforced over every module of ``src/strive``.
+"""Package structure: the import direction of DESIGN.md §2, and ``__all__`` in every module.
 
+Layering:
 Each ``import strive.X`` / ``from strive.X import`` / relative import / ``import_module("strive.X")``
 is mapped to the top-level subpackage ``X`` and checked against :data:`ALLOWED`. Imports inside
 ``if TYPE_CHECKING:`` blocks and inside functions count too. A new top-level subpackage must be
 added to the table (and to DESIGN.md) before it can land.
+
+Structure (STYLE.md rules 10 and "no print"): every module but ``__main__.py`` defines a
+literal ``__all__`` whose names it binds, and only ``strive.cli`` may call ``print``.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from __future__ import annotations
 import ast
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -239,3 +244,94 @@ def test_cli_and_bench_may_import_anything(fake_tree: Path) -> None:
     _write(fake_tree, "cli/demo.py", "from strive.eval import run\nfrom strive.sim import House\n")
     _write(fake_tree, "bench/rooms.py", "from strive.layers.rooms import segment\n")
     assert violations(fake_tree) == []
+
+
+# module structure ---------------------------------------------------------------------------
+def _literal_all(tree: ast.Module) -> list[str] | None:
+    for node in tree.body:
+        targets = (
+            node.targets
+            if isinstance(node, ast.Assign)
+            else [node.target]
+            if isinstance(node, ast.AnnAssign)
+            else []
+        )
+        if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
+            value = node.value
+            if isinstance(value, ast.List | ast.Tuple) and all(
+                isinstance(e, ast.Constant) and isinstance(e.value, str) for e in value.elts
+            ):
+                return [e.value for e in value.elts]  # type: ignore[attr-defined]
+            return []
+    return None
+
+
+_TYPE_ALIAS: Any = getattr(ast, "TypeAlias", ())
+
+
+def _bound_names(tree: ast.Module) -> set[str]:
+    names: set[str] = set()
+    nodes: list[ast.stmt] = list(tree.body)
+    while nodes:
+        node = nodes.pop()
+        if isinstance(node, ast.If | ast.Try | ast.With):  # module-level blocks bind names too
+            nodes.extend(node.body)
+            nodes.extend(getattr(node, "orelse", []))
+            nodes.extend(getattr(node, "finalbody", []))
+            for handler in getattr(node, "handlers", []):
+                nodes.extend(handler.body)
+        elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.add(node.name)
+        elif isinstance(node, ast.Import | ast.ImportFrom):
+            names.update((a.asname or a.name).split(".")[0] for a in node.names)
+        elif isinstance(node, ast.Assign):
+            for target in node.targets:
+                elts = target.elts if isinstance(target, ast.Tuple | ast.List) else [target]
+                names.update(e.id for e in elts if isinstance(e, ast.Name))
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+        elif isinstance(node, _TYPE_ALIAS) and isinstance(node.name, ast.Name):  # 3.12+
+            names.add(node.name.id)
+    return names
+
+
+def structure_problems(root: Path) -> list[str]:
+    """``file:line: problem`` for modules without ``__all__``, unbound exports and prints."""
+    problems: list[str] = []
+    for path in sorted(root.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        if path.name != "__main__.py":
+            exported = _literal_all(tree)
+            if exported is None:
+                problems.append(f"{path}:1: no __all__")
+            else:
+                unbound = sorted(set(exported) - _bound_names(tree))
+                if unbound:
+                    problems.append(f"{path}:1: __all__ names unbound {unbound}")
+        if _package_of(path, root) != "cli":
+            problems.extend(
+                f"{path}:{n.lineno}: print() outside strive.cli (use logging)"
+                for n in ast.walk(tree)
+                if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "print"
+            )
+    return problems
+
+
+def test_module_structure() -> None:
+    bad = structure_problems(SRC)
+    assert not bad, "module structure (STYLE.md):\n" + "\n".join(bad)
+
+
+def test_structure_checker_reports(tmp_path: Path) -> None:
+    root = tmp_path / "strive"
+    _write(root, "__init__.py", '__all__ = ["x"]\nx = 1\n')
+    _write(root, "core/__init__.py", "__all__: list[str] = []\n")
+    _write(root, "core/a.py", "import math\n")
+    _write(root, "core/b.py", '__all__ = ["f", "g"]\n\ndef f():\n    print("hi")\n')
+    _write(root, "cli/__init__.py", '__all__ = ["main"]\n\ndef main():\n    print("ok")\n')
+    _write(root, "cli/__main__.py", "main()\n")
+    assert structure_problems(root) == [
+        f"{root / 'core' / 'a.py'}:1: no __all__",
+        f"{root / 'core' / 'b.py'}:1: __all__ names unbound ['g']",
+        f"{root / 'core' / 'b.py'}:4: print() outside strive.cli (use logging)",
+    ]
