@@ -679,3 +679,45 @@ def test_floor_bleed_is_dropped() -> None:
     assert kept[:, 2].min() >= 0.02
     raw = instance_points(obs, det, config=ObjectConfig(erode_px=0, min_height_m=None))
     assert raw[:, 2].min() < 0.01  # the floor around the base is in the mask
+
+
+@pytest.mark.parametrize("support_ratio", [0.6, 0.0])
+def test_bleed_that_later_views_do_not_confirm_is_pruned(support_ratio: float) -> None:
+    import cv2
+
+    table: Box = ((3.0, 0.0, 0.25), (1.2, 1.2, 0.5))
+    vase: Box = ((2.8, 0.0, 0.6), (0.3, 0.3, 0.2))
+    layer = ObjectLayer(ObjectConfig(support_ratio=support_ratio, erode_px=0))
+    for step, (x, y, yaw) in enumerate([(0.8, 0.0, 0.0), (0.8, 0.3, -0.1), (0.8, -0.3, 0.1)]):
+        obs, ids = _render([table, vase], x, y, yaw, step=step)
+        mask = ids == 1
+        if step == 0:  # the first mask bleeds 3 px onto the table top around the vase
+            mask = cv2.dilate(mask.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+        layer.integrate(obs, [Detection(mask=mask, label="vase", confidence=0.9)])
+    (node,) = [n for n in layer.nodes if n.label == "vase"]
+    pts = layer.points(node.id)
+    outside = np.any((pts < np.array([2.65, -0.15, 0.5]) - 0.03) | (pts > 2.95 + 0.03), axis=1)
+    if support_ratio > 0:
+        assert not outside.any()
+        assert 2.65 <= node.position[0] <= 2.95
+        assert abs(node.position[1]) < 0.03
+    else:
+        assert outside.any()  # without the support test the bleed stays
+
+
+def test_frames_whose_width_is_not_a_multiple_of_eight() -> None:
+    cam = CameraIntrinsics.from_hfov(width=101, height=77)
+    depth = np.full((77, 101), 2.0, dtype=np.float32)
+    obs = Observation(
+        rgb=np.zeros((77, 101, 3), np.uint8),
+        depth=depth,
+        camera2world=Pose3D.camera_from_base(0.0, 0.0, 0.0),
+        intrinsics=cam,
+    )
+    mask = np.zeros((77, 101), dtype=bool)
+    mask[30:50, 40:60] = True
+    pts = instance_points(obs, Detection(mask=mask, label="x", confidence=0.5))
+    np.testing.assert_allclose(pts[:, 0], 2.0, atol=1e-6)
+    assert instance_points(
+        obs, Detection(mask=mask[:, ::-1].copy(), label="x", confidence=0.5)
+    ).size

@@ -1,8 +1,8 @@
 """The object layer: 3-D instances from detections, fused over frames into object nodes.
 
 Each detection's mask is back-projected with the frame's depth and pose
-(:func:`instance_points`), the points are voxel-downsampled and only the main cluster is
-kept (mask edges bleed onto the background). :class:`ObjectLayer` then merges every instance
+(:func:`instance_points`), only the main cluster is kept (mask edges bleed onto the
+background and the floor) and the points are voxel-downsampled. :class:`ObjectLayer` then merges every instance
 into an existing node when the share of its points within ``merge_radius_m`` of that node
 reaches ``merge_overlap`` (DESIGN.md §4), and otherwise creates a node. Labels are decided by
 vote with weight ``confidence² × points``. Nodes that grow into one another after later views
@@ -94,9 +94,9 @@ class ObjectConfig(FrozenModel):
     cluster_gap_m : float
         Depth gap that separates clusters for ``cluster="depth_gap"``, metres.
     cluster_cell_m : float
-        For ``cluster="grid"``: cell size of the main-cluster step: points fall into cells of this size, 26-connected
-        occupied cells form clusters and only the cluster holding the most points is kept.
-        Gaps narrower than one cell always join; gaps of two cells or more always split.
+        For ``cluster="grid"``: points fall into cells of this size, 26-connected occupied
+        cells form clusters and only the cluster holding the most points is kept. Gaps
+        narrower than one cell always join; gaps of two cells or more always split.
     depth_min_m, depth_max_m : float
         Valid depth range; other mask pixels are dropped.
     erode_px : int
@@ -123,6 +123,13 @@ class ObjectConfig(FrozenModel):
         The node's box (``position`` = its centre, ``size``) spans the ``box_trim`` to
         ``1 - box_trim`` quantiles of its points per axis (0 = min/max), which makes the
         centre robust to a few stray points.
+    support_ratio, support_min_seen, support_depth_tol_m
+        Multi-view support of node points. Whenever a detection joins a node, every node
+        point that projects into the frame with consistent depth (within
+        ``support_depth_tol_m``) counts as *seen*, and as *hit* if the mask covers it. Points
+        seen ``support_min_seen`` times or more but hit in fewer than ``support_ratio`` of
+        them are dropped — mask bleed onto a neighbouring surface (the table under a vase)
+        is not re-detected from other views. ``support_ratio=0`` disables it.
     label_guard : bool
         When the instance's label differs from the node's winning label, also require the
         reverse overlap (share of the node's points near the instance) to reach
@@ -148,6 +155,9 @@ class ObjectConfig(FrozenModel):
     min_height_m: float | None = 0.02
     contain_share: float = Field(default=0.9, gt=0.0)
     box_trim: float = Field(default=0.0, ge=0.0, lt=0.5)
+    support_ratio: float = Field(default=0.6, ge=0.0, le=1.0)
+    support_min_seen: int = Field(default=2, ge=1)
+    support_depth_tol_m: float = Field(default=0.1, gt=0)
 
     @model_validator(mode="after")
     def _depth_range(self) -> ObjectConfig:
@@ -338,7 +348,11 @@ def _instance_points(
     obs: Observation, mask: NDArray[np.bool_], name: str, cfg: ObjectConfig
 ) -> tuple[NDArray[np.float64], bool]:
     """Main-cluster voxel centroids of one mask; ``(points, had_valid_depth)``."""
-    row_any = mask.any(axis=1)
+    if mask.flags.c_contiguous and mask.shape[1] % 8 == 0:
+        # Scan 8 pixels per machine word: the row test is the costliest step of big frames.
+        row_any = np.bitwise_or.reduce(mask.view(np.uint64), axis=1) != 0
+    else:
+        row_any = mask.any(axis=1)
     rows = np.flatnonzero(row_any)
     if rows.size == 0:
         raise InputError(f"{name}.mask must contain at least one pixel; got an empty mask")
@@ -434,6 +448,8 @@ class _Track:
 
     id: int
     points: NDArray[np.float64]
+    seen: NDArray[np.float64]
+    hit: NDArray[np.float64]
     votes: dict[str, float] = field(default_factory=dict)
     conf_sum: dict[str, float] = field(default_factory=dict)
     conf_n: dict[str, int] = field(default_factory=dict)
@@ -537,10 +553,8 @@ class ObjectLayer:
     def resolve(self, node_id: int) -> int:
         """The id of the node that now holds ``node_id`` (itself unless it was merged away)."""
         i = int(node_id)
-        seen = 0
         while i in self._alias:
             i = self._alias[i]
-            seen += 1
         if i not in self._tracks:
             raise InputError(f"node_id {node_id} does not exist in this object layer")
         return i
@@ -630,6 +644,8 @@ class ObjectLayer:
                 created.append(t.id)
             else:
                 t = self._tracks[target]
+                if cfg.support_ratio > 0.0:
+                    self._update_support(t, observation, mask)
                 self._add_novel_points(t, pts, dist)
                 t.vote(label, conf, pts.shape[0])
                 t.n_observations += 1
@@ -673,6 +689,8 @@ class ObjectLayer:
         t = _Track(
             id=self._next_id,
             points=pts,
+            seen=np.ones(pts.shape[0]),
+            hit=np.ones(pts.shape[0]),
             first_seen_step=step,
             last_seen_step=step,
             n_observations=1,
@@ -697,8 +715,8 @@ class ObjectLayer:
     def _near_boxes(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.int64]:
         r = self.config.merge_radius_m
         n = self._next_id
-        ok = np.all((self._lo[:n] <= hi + r) & (self._hi[:n] >= lo - r), axis=1)
-        return np.flatnonzero(ok)
+        m = (self._lo[:n] <= hi + r) & (self._hi[:n] >= lo - r)
+        return np.flatnonzero(m[:, 0] & m[:, 1] & m[:, 2])
 
     def _overlap(self, pts: NDArray[np.float64], t: _Track) -> tuple[float, NDArray[np.float64]]:
         """Share of ``pts`` within ``merge_radius_m`` of ``t``, and each point's distance (inf beyond)."""
@@ -741,13 +759,76 @@ class ObjectLayer:
         if novel.shape[0] == 0:
             return
         t.points = np.concatenate([t.points, novel])
+        t.seen = np.concatenate([t.seen, np.ones(novel.shape[0])])
+        t.hit = np.concatenate([t.hit, np.ones(novel.shape[0])])
         self._cap_points(t)
         t.tree = None
         self._store_box(t)
 
-    def _add_points(self, t: _Track, pts: NDArray[np.float64]) -> None:
-        both = np.concatenate([t.points, pts])
-        t.points, _ = _voxel_downsample(both, self.config.voxel_m, np.ones(both.shape[0]))
+    def _update_support(self, t: _Track, obs: Observation, mask: NDArray[np.bool_]) -> None:
+        """Count, per node point, the frames that see it and those whose mask covers it.
+
+        A point is *seen* when it projects into the frame in front of the camera and the
+        frame's depth there agrees within ``support_depth_tol_m`` (not occluded, not behind
+        a surface); it is *hit* when the detection's mask covers that pixel. Points seen at
+        least ``support_min_seen`` times but hit in fewer than ``support_ratio`` of them are
+        dropped: mask bleed onto a neighbouring surface is not re-detected from other views.
+        """
+        cfg = self.config
+        pose = obs.camera2world
+        cam = (t.points - np.asarray(pose.position)) @ pose.rotation
+        z = cam[:, 2]
+        front = z > cfg.depth_min_m
+        k = obs.intrinsics
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.rint(k.fx * cam[:, 0] / z + k.cx)
+            v = np.rint(k.fy * cam[:, 1] / z + k.cy)
+        h, w = obs.shape
+        ok = front & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        idx = np.flatnonzero(ok)
+        if idx.size == 0:
+            return
+        ui = u[idx].astype(np.int64)
+        vi = v[idx].astype(np.int64)
+        d = obs.depth[vi, ui]
+        with np.errstate(invalid="ignore"):
+            vis = np.abs(d - z[idx]) <= cfg.support_depth_tol_m
+        seen_idx = idx[vis]
+        t.seen[seen_idx] += 1.0
+        t.hit[seen_idx[mask[vi[vis], ui[vis]]]] += 1.0
+        bad = (t.seen >= cfg.support_min_seen) & (t.hit < cfg.support_ratio * t.seen)
+        n_bad = int(np.count_nonzero(bad))
+        if n_bad and t.points.shape[0] - n_bad >= cfg.min_points:
+            keep = ~bad
+            t.points, t.seen, t.hit = t.points[keep], t.seen[keep], t.hit[keep]
+            t.tree = None
+            self._store_box(t)
+
+    def _revoxel(self, t: _Track, voxel: float) -> None:
+        """Merge points sharing a voxel: centroid, summed support counts."""
+        p = t.points
+        _, inv = np.unique(_voxel_keys(p, voxel), return_inverse=True)
+        inv = inv.ravel()
+        m = int(inv.max()) + 1
+        n = np.bincount(inv, minlength=m).astype(np.float64)
+        out = np.empty((m, 3))
+        for k in range(3):
+            out[:, k] = np.bincount(inv, weights=p[:, k], minlength=m) / n
+        t.seen = np.bincount(inv, weights=t.seen, minlength=m).astype(np.float64)
+        t.hit = np.bincount(inv, weights=t.hit, minlength=m).astype(np.float64)
+        t.points = out
+
+    def _add_points(
+        self,
+        t: _Track,
+        pts: NDArray[np.float64],
+        seen: NDArray[np.float64],
+        hit: NDArray[np.float64],
+    ) -> None:
+        t.points = np.concatenate([t.points, pts])
+        t.seen = np.concatenate([t.seen, seen])
+        t.hit = np.concatenate([t.hit, hit])
+        self._revoxel(t, self.config.voxel_m)
         self._cap_points(t)
         t.tree = None
         self._store_box(t)
@@ -757,10 +838,10 @@ class ObjectLayer:
         voxel = self.config.voxel_m
         while t.points.shape[0] > cap:
             voxel *= 2.0
-            t.points, _ = _voxel_downsample(t.points, voxel, np.ones(t.points.shape[0]))
+            self._revoxel(t, voxel)
 
     def _absorb(self, keep: _Track, gone: _Track) -> None:
-        self._add_points(keep, gone.points)
+        self._add_points(keep, gone.points, gone.seen, gone.hit)
         for label, v in gone.votes.items():
             keep.votes[label] = keep.votes.get(label, 0.0) + v
             keep.conf_sum[label] = keep.conf_sum.get(label, 0.0) + gone.conf_sum[label]
