@@ -148,3 +148,18 @@ def test_every_shared_house_has_reachable_episodes(procthor_dir: Path) -> None:
             assert math.isfinite(ep.info["geodesic_distance"])
             assert ep.info["geodesic_distance"] >= 1.0
     assert len(without) <= 5, without
+
+
+def test_goal_region_does_not_reach_through_walls() -> None:
+    from dataclasses import replace
+
+    from sim_helpers import two_rooms
+
+    base = two_rooms(door=True)
+    bed = obj(1, "Bed", (3.3, 0.8, 0.3), (1.4, 1.0, 0.6))  # room 0, against the wall x = 4
+    house = replace(base, objects=(bed,))
+    oracle = GoalOracle(house, ground_truth_map(house), category="bed")
+    assert oracle.in_goal_region((2.6, 2.0))
+    # (4.4, 0.8) is 0.4 m from the bed but in the kitchen, behind the wall
+    assert not oracle.in_goal_region((4.4, 0.8))
+    assert oracle.distance_to_goal_m((4.4, 0.8)) > 1.0

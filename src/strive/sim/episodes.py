@@ -2,7 +2,9 @@
 
 For each HM3D category (:data:`strive.sim.labels.HM3D_CATEGORIES`) present in a house, the goal
 region is the set of traversable cells whose centre lies within ``success_distance_m`` (2-D
-Euclidean distance to the footprint rectangle) of any instance; the start is a traversable cell
+Euclidean distance to the footprint rectangle) of any instance and in the instance's room (so
+that a cell on the far side of a wall does not count; when no such cell exists the room
+condition is dropped); the start is a traversable cell
 from which the goal region is reachable and at least ``min_start_distance_m`` away (geodesic);
 ``info.geodesic_distance`` is the geodesic distance on the simulator's ground-truth grid
 (:func:`strive.sim.world.geodesic_distance_field`).
@@ -187,9 +189,13 @@ class GoalOracle:
         cells = np.argwhere(gt_map.traversable)
         if self.instances and len(cells):
             pts = cell_to_world(cells, gt_map.spec)
+            rooms = gt_map.room_ids[cells[:, 0], cells[:, 1]]
             near = np.zeros(len(cells), dtype=bool)
             for o in self.instances:
-                near |= _box_distance(pts, o) <= self.success_distance_m
+                close = _box_distance(pts, o) <= self.success_distance_m
+                if o.room_id is not None and np.any(close & (rooms == o.room_id + 1)):
+                    close &= rooms == o.room_id + 1  # not through the wall from the next room
+                near |= close
             region[cells[near, 0], cells[near, 1]] = True
         region.flags.writeable = False
         self.region: NDArray[np.bool_] = region

@@ -343,30 +343,41 @@ class Renderer:
         spans_col: list[NDArray[np.float64]] = []
         spans_id: list[NDArray[np.int32]] = []
         if len(self._w_p0):
+            # Ray u: origin + z * (fwd + xn_u * right); wall k: p0_k + s * e_k. With 2-D
+            # cross products every (u, k) term is a_k + xn_u * b_k.
             rel = self._w_p0 - origin  # (K, 2)
             e = self._w_e
-            denom = dirs[:, 0:1] * e[None, :, 1] - dirs[:, 1:2] * e[None, :, 0]  # (W, K)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                z = (rel[None, :, 0] * e[None, :, 1] - rel[None, :, 1] * e[None, :, 0]) / denom
-                s = (rel[None, :, 0] * dirs[:, 1:2] - rel[None, :, 1] * dirs[:, 0:1]) / denom
-            hit = (np.abs(denom) > 1e-12) & (z > _EPS) & (s >= -1e-9) & (s <= 1 + 1e-9)
-            zf = np.where(hit & self._w_full[None, :], z, np.inf)
-            k_stop = np.argmin(zf, axis=1)
-            z_stop = zf[np.arange(w_img), k_stop]
-            unit = dirs / np.hypot(dirs[:, 0], dirs[:, 1])[:, None]
-            shade_w = 0.6 + 0.4 * np.abs(
-                unit[:, 0:1] * self._w_n[None, :, 0] + unit[:, 1:2] * self._w_n[None, :, 1]
+            xn = self._xn[:, None]
+            z_num = rel[:, 0] * e[:, 1] - rel[:, 1] * e[:, 0]
+            denom = (fwd[0] * e[:, 1] - fwd[1] * e[:, 0]) + xn * (
+                right[0] * e[:, 1] - right[1] * e[:, 0]
             )
-            has_stop = np.isfinite(z_stop)
-            stop_col = self._w_col[k_stop] * shade_w[np.arange(w_img), k_stop][:, None]
-            stop_col[~has_stop] = _CEILING
-            part = hit & ~self._w_full[None, :] & (z < z_stop[:, None])
+            s_num = (rel[:, 0] * fwd[1] - rel[:, 1] * fwd[0]) + xn * (
+                rel[:, 0] * right[1] - rel[:, 1] * right[0]
+            )
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / denom
+                z = z_num * inv
+                s = s_num * inv
+            hit = (z > _EPS) & (s >= -1e-9) & (s <= 1 + 1e-9) & (np.abs(denom) > 1e-12)
+            zf = np.where(hit & self._w_full, z, np.inf)
+            k_stop = np.argmin(zf, axis=1)
+            cols = np.arange(w_img)
+            z_stop = zf[cols, k_stop]
+            unit = dirs / np.hypot(dirs[:, 0], dirs[:, 1])[:, None]
+            n_stop = self._w_n[k_stop]
+            shade_stop = 0.6 + 0.4 * np.abs(unit[:, 0] * n_stop[:, 0] + unit[:, 1] * n_stop[:, 1])
+            stop_col = self._w_col[k_stop] * shade_stop[:, None]
+            stop_col[~np.isfinite(z_stop)] = _CEILING
+            part = hit & ~self._w_full & (z < z_stop[:, None])
             uu, kk = np.nonzero(part)
+            n_part = self._w_n[kk]
+            shade_part = 0.6 + 0.4 * np.abs(unit[uu, 0] * n_part[:, 0] + unit[uu, 1] * n_part[:, 1])
             spans_u.append(uu)
             spans_z.append(z[uu, kk])
             spans_b.append(self._w_bot[kk])
             spans_t.append(self._w_top[kk])
-            spans_col.append(self._w_col[kk] * shade_w[uu, kk][:, None])
+            spans_col.append(self._w_col[kk] * shade_part[:, None])
             spans_id.append(np.zeros(len(uu), dtype=np.int32))
 
         # Boxes -------------------------------------------------------------------------
@@ -499,11 +510,13 @@ class Renderer:
 
         # Little-endian int64 -> (low word = surface index, high word = float32 depth bits).
         words = keys.view(np.int32).reshape(h_img, w_img, 2)
-        winner = words[..., 0]
+        winner = np.ascontiguousarray(words[..., 0])
         depth = np.ascontiguousarray(words[..., 1]).view(np.float32)
         rgba = np.take(table_rgba, winner)
-        floor_px = winner == 1
-        rgba = np.where(floor_px, self._floor_image(camera2world), rgba)
+        horizon = min(h_img, max(0, math.floor(vc) + 1))  # floor pixels lie below this row
+        if horizon < h_img:
+            low = rgba[horizon:]
+            np.copyto(low, self._floor_image(camera2world, horizon), where=winner[horizon:] == 1)
         import cv2
 
         rgb: NDArray[np.uint8] = np.asarray(
@@ -515,8 +528,9 @@ class Renderer:
         depth_out = np.where(valid, depth, np.float32(0.0))
         return RenderedFrame(rgb=rgb, depth=depth_out, instance_ids=ids)
 
-    def _floor_image(self, camera2world: Pose3D) -> NDArray[np.uint32]:
-        """The floor texture seen through the camera (a homography warp), packed RGBA."""
+    def _floor_image(self, camera2world: Pose3D, first_row: int) -> NDArray[np.uint32]:
+        """Rows ``first_row:`` of the floor texture seen through the camera (a homography
+        warp), packed RGBA."""
         import cv2
 
         cam = self.intrinsics
@@ -541,12 +555,14 @@ class Renderer:
             ]
         )
         to_tex = np.array([[1 / res, 0, -gx / res - 0.5], [0, 1 / res, -gy / res - 0.5], [0, 0, 1]])
+        shift = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, float(first_row)], [0.0, 0.0, 1.0]])
+        rows = cam.height - first_row
         warped = cv2.warpPerspective(
             texture,
-            to_tex @ m,
-            (cam.width, cam.height),
+            to_tex @ m @ shift,
+            (cam.width, rows),
             flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_REPLICATE,
         )
-        out: NDArray[np.uint32] = warped.view(np.uint32).reshape(cam.height, cam.width)
+        out: NDArray[np.uint32] = warped.view(np.uint32).reshape(rows, cam.width)
         return out
