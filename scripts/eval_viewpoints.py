@@ -125,9 +125,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=2))
     print(
-        "| method | phase | houses | covered share | viewpoints / 100 m² | viewpoints | explored m² |"
+        "| method | phase | houses | covered share | viewpoints / 100 m² | viewpoints "
+        "| explored m² | explored share of house |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for key, s in summary.items():
         method, phase = key.split("/")
         print(

@@ -79,6 +79,17 @@ def test_house_grids_of_two_rooms_with_a_door() -> None:
     assert g.free.sum() * g.spec.cell_area_m2 == pytest.approx(18.0, rel=0.06)
 
 
+def test_empty_walls_are_open() -> None:
+    house = json.loads(json.dumps(TWO_ROOMS))
+    house["doors"] = []
+    closed = house_grids(house, resolution_m=0.05)
+    house["walls"][0]["empty"] = True  # the shared wall is an open boundary
+    opened = house_grids(house, resolution_m=0.05)
+    mid = world_to_cell(np.array([3.0, 0.5]), closed.spec)
+    assert not closed.free[mid[0], mid[1]]
+    assert opened.free[mid[0], mid[1]]
+
+
 def test_look_around_does_not_see_through_walls() -> None:
     g = house_grids(TWO_ROOMS, resolution_m=0.05)
     seen = look_around(g.free, g.spec, (1.5, 0.6), max_range_m=5.0)

@@ -5,7 +5,8 @@ observed maps without depending on the simulator. This module builds them from p
 
 * :func:`house_grids` rasterises a ProcTHOR house (JSON dict, ``data/procthor/FORMAT.md``) into
   a ground-truth free / traversable grid: room floor polygons, zero-thickness walls drawn one
-  cell thick with door holes cut out, and floor furniture footprints (asset sizes from
+  cell thick with door holes cut out (walls marked ``"empty": true`` are open boundaries and
+  are not drawn), and floor furniture footprints (asset sizes from
   ``asset-database.json`` when given) that reach into the obstacle band 0.2–1.68 m;
 * :func:`synthetic_house` draws a ``rows × cols`` grid of rectangular rooms with doors (used
   when the shared data is absent);
@@ -172,6 +173,8 @@ def house_grids(
     obstacle = np.zeros(shape, dtype=bool)
     walls: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
     for w in house.get("walls", []):
+        if w.get("empty"):
+            continue  # an open boundary between two rooms (ProcTHOR ``"empty": true``)
         pts: list[tuple[float, float]] = []
         for q in w["polygon"]:
             xz = (float(q["x"]), float(q["z"]))

@@ -362,11 +362,28 @@ def controlled_region(
     radius_cells = max(_radius_m(cover, nearest, factor) / spec.resolution_m, 0.5)
     origin = _fractional_cell(p[None, :], spec)
     angles, ranges = _ray_ranges(trav, origin, np.array([radius_cells]), rays)
-    verts = _star_vertices(origin[0], angles, ranges[0])
     res = spec.resolution_m
-    xs = spec.origin_xy[0] + (verts[:, 1] + 0.5) * res
-    ys = spec.origin_xy[1] + (verts[:, 0] + 0.5) * res
-    poly = Polygon(np.stack([xs, ys], axis=1))
+    r = ranges[0].copy()
+    for _ in range(8):
+        # a ray end on a cell boundary may fall in a blocked cell beside the one its sample
+        # rounded to (rays may graze obstacle corners): pull such ends back half a cell
+        verts = _star_vertices(origin[0], angles, r)
+        xy = np.stack(
+            [
+                spec.origin_xy[0] + (verts[:, 1] + 0.5) * res,
+                spec.origin_xy[1] + (verts[:, 0] + 0.5) * res,
+            ],
+            axis=1,
+        )
+        cells = world_to_cell(xy, spec)
+        inb = cells_in_bounds(cells, spec)
+        ok = np.zeros(r.shape, dtype=bool)
+        ok[inb] = trav[cells[inb, 0], cells[inb, 1]]
+        bad = ~ok & (r > 0.5)
+        if not bad.any():
+            break
+        r[bad] = np.maximum(r[bad] - 0.5, 0.5 - 1e-6)
+    poly = Polygon(xy)
     if not poly.is_valid:
         poly = poly.buffer(0)
     return poly
