@@ -288,7 +288,7 @@ def test_layer_viewpoints_are_traversable_and_edges_free(
         assert trav[line[:, 0], line[:, 1]].all()
     # the edges equal a full recheck on the final map (incremental == from scratch)
     full = {(e.a, e.b) for e in viewpoint_edges(layer.nodes, trav, spec)}
-    assert {(e.a, e.b) for e in layer.edges} <= full
+    assert {(e.a, e.b) for e in layer.edges} == full
 
 
 def test_layer_covers_the_explored_house(

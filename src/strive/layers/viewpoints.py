@@ -1125,7 +1125,8 @@ class ViewpointLayer:
                 candidates.extend(cells)
             else:
                 rmask = labels == lab
-                candidates.append(region_center(rmask, co.trav))
+                if (rmask & co.trav).any():  # a region of bare frontier cells has no centre
+                    candidates.append(region_center(rmask, co.trav))
         lap("candidates")
 
         # 5. add with merging
@@ -1423,21 +1424,20 @@ class ViewpointLayer:
     def _edges_coarse_first(
         self, todo: list[tuple[int, int]], trav: NDArray[np.bool_], spec: GridSpec
     ) -> list[ViewpointEdge]:
-        """Test ``todo`` on the work grid first; confirm the free ones on the map grid.
-
-        A coarse cell is traversable only when all its cells are, so the coarse test rarely
-        rejects a line the fine test would accept; only the accepted ones are sampled finely.
-        """
+        """Reject clearly blocked pairs on a lenient coarse grid, then test the rest exactly
+        on the map grid (the result equals testing every pair on the map grid)."""
         if not todo:
             return []
         co = self._coarse
         if co is not None and co.k > 1:
             pa = np.array([self._nodes[a].position[:2] for a, _ in todo])
             pb = np.array([self._nodes[b].position[:2] for _, b in todo])
-            free_c = co.trav.copy()
-            ends = world_to_cell(np.concatenate([pa, pb]), co.spec)
-            ends = ends[cells_in_bounds(ends, co.spec)]
-            free_c[ends[:, 0], ends[:, 1]] = True  # end cells are checked on the fine grid
+            import cv2
+
+            # lenient on purpose: a coarse cell passes when any fine cell in it or in a
+            # neighbouring block is traversable, so no line the fine test accepts is rejected
+            any_c = ~_block_all(~trav, co.k)
+            free_c = cv2.dilate(any_c.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
             ok = _los_chunked(free_c, world_to_cell(pa, co.spec), world_to_cell(pb, co.spec))
             todo = [pr for pr, k in zip(todo, ok, strict=True) if k]
         return viewpoint_edges(self.nodes, trav, spec, pairs=todo)
