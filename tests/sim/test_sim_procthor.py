@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from strive.core.errors import FileFormatError, HouseFormatError
@@ -228,3 +229,42 @@ def test_objects_lie_in_their_rooms(procthor_dir: Path) -> None:
         for o in h.objects:
             if o.room_id in polys:
                 assert polys[o.room_id].contains(Point(o.center[:2])), (h.house_id, o)
+
+
+def test_empty_walls_are_open_boundaries() -> None:
+    raw = _raw()
+    for w in raw["walls"]:
+        w["empty"] = True
+    h = house_from_procthor(raw, ASSETS, house_id="open#0")
+    assert h.walls == ()  # the door on the open boundary is dropped with it
+
+
+@pytest.mark.slow
+def test_shared_houses_are_navigable(procthor_dir: Path) -> None:
+    """The generator's agent start is traversable (checks the frame conversion) and every
+    room is reachable from the largest free component (checks doors and open walls)."""
+    from scipy import ndimage
+
+    from strive.sim.world import ground_truth_map
+
+    houses_dir = procthor_dir / "houses"
+    starts = []
+    for f in sorted(houses_dir.glob("*.jsonl.gz")):
+        with gzip.open(f, "rt", encoding="utf-8") as fh:
+            for line in fh:
+                a = json.loads(line)["metadata"]["agent"]["position"]
+                starts.append((a["x"], a["z"]))
+    start_ok = connected = 0
+    for h, start in zip(iter_procthor_houses(houses_dir), starts, strict=True):
+        gt = ground_truth_map(h)
+        start_ok += gt.is_traversable(start)
+        labels, _ = ndimage.label(gt.traversable, structure=np.ones((3, 3)))
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        main = int(np.argmax(sizes))
+        connected += all(
+            (labels[gt.traversable & (gt.room_ids == r.id + 1)] == main).mean() >= 0.5
+            for r in h.rooms
+        )
+    assert start_ok >= 215  # measured: 219 of 220
+    assert connected >= 215  # measured: 218 of 220

@@ -5,7 +5,8 @@ maps to world ``(x, y, z) = (u.x, u.z, u.y)``; a Unity yaw ``θ`` (degrees, cloc
 from above, asset front = local +z) becomes the world heading ``radians(90 − θ)``. Asset bounding
 boxes ``(bx, by, bz)`` become object sizes ``(bz, bx, by)`` (front, left, up).
 
-Walls come once per side in ProcTHOR (room A's, room B's, and ``exterior`` faces); segments with
+Walls marked ``"empty": true`` are open boundaries between rooms (open-plan kitchens) and are
+left out. Walls come once per side in ProcTHOR (room A's, room B's, and ``exterior`` faces); segments with
 the same end points are merged into one :class:`~strive.sim.house.Wall` that carries every door
 and window hole of either side. Objects whose asset size is unknown (Objaverse assets) are
 skipped and counted in ``House.skipped_objects``; their children are kept (their positions are
@@ -270,9 +271,13 @@ def house_from_procthor(
     frames: dict[str, tuple[tuple[float, float], tuple[float, float], float]] = {}
     canon: dict[tuple[float, ...], dict[str, Any]] = {}
     id_to_key: dict[str, tuple[float, ...]] = {}
+    empty_ids: set[str] = set()
     for i, wall in enumerate(r.seq(raw, "walls", "walls")):
         where = f"walls[{i}]"
         wid = r.get(wall, "id", f"{where}.id")
+        if isinstance(wall, Mapping) and wall.get("empty") is True:
+            empty_ids.add(str(wid))  # an open boundary: ProcTHOR draws no wall here
+            continue
         pts = [
             r.vec({"p": pt}, "p", f"{where}.polygon[{j}]")
             for j, pt in enumerate(r.seq(wall, "polygon", f"{where}.polygon"))
@@ -318,6 +323,8 @@ def house_from_procthor(
         for i, item in enumerate(items):
             where = f"{group}[{i}]"
             w0 = str(r.get(item, "wall0", f"{where}.wall0"))
+            if w0 in empty_ids:
+                continue  # a doorway in an open boundary
             if w0 not in frames:
                 raise r.fail(f"{where}.wall0", f"names wall {w0!r}, which is not in walls")
             hp = r.seq(item, "holePolygon", f"{where}.holePolygon")
