@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_helpers import box_house
 
 from strive.core.errors import InputError
@@ -100,3 +102,61 @@ def test_bad_inputs() -> None:
             intrinsics=obs.intrinsics,
             instance_ids=np.zeros((2, 2), dtype=np.int32),
         )
+
+
+HOUSE = None
+
+
+def _house() -> object:
+    global HOUSE
+    if HOUSE is None:
+        from strive.sim.procedural import generate_house
+
+        HOUSE = generate_house(n_rooms=4, rng=np.random.default_rng(8))
+    return HOUSE
+
+
+@settings(max_examples=20)
+@given(
+    actions=st.lists(
+        st.sampled_from(["move_forward", "move_forward", "turn_left", "turn_right"]),
+        min_size=1,
+        max_size=60,
+    ),
+    seed=st.integers(0, 1000),
+    noisy=st.booleans(),
+)
+def test_random_walks_stay_traversable_and_never_slide(
+    actions: list[str], seed: int, noisy: bool
+) -> None:
+    from strive.sim.world import ground_truth_map
+
+    house = _house()
+    gt = ground_truth_map(house)  # type: ignore[arg-type]
+    cells = np.argwhere(gt.traversable)
+    rng = np.random.default_rng(seed)
+    c = cells[rng.integers(len(cells))]
+    x0 = gt.spec.origin_xy[0] + (c[1] + 0.5) * gt.spec.resolution_m
+    y0 = gt.spec.origin_xy[1] + (c[0] + 0.5) * gt.spec.resolution_m
+    robot = SimRobot(
+        house,  # type: ignore[arg-type]
+        start_xy=(x0, y0),
+        start_yaw_rad=float(rng.uniform(-math.pi, math.pi)),
+        gt_map=gt,
+        actuation_noise=ActuationNoise() if noisy else None,
+        rng=rng if noisy else None,
+    )
+    path = 0.0
+    for a in actions:
+        before = robot.truth
+        robot.act(a)  # type: ignore[arg-type]
+        after = robot.truth
+        assert gt.is_traversable((after.x, after.y))
+        step = math.hypot(after.x - before.x, after.y - before.y)
+        path += step
+        if a == "move_forward" and step > 1e-9 and not noisy:
+            heading = math.atan2(after.y - before.y, after.x - before.x)
+            assert math.cos(heading - before.yaw_rad) == pytest.approx(1.0, abs=1e-9)
+            assert step <= 0.25 + 1e-9
+    assert robot.truth.path_length_m == pytest.approx(path)
+    assert robot.truth.steps == len(actions)
