@@ -470,33 +470,25 @@ class Navigator:
         return (int(u.min()), int(v.min()), int(u.max()) + 1, int(v.max()) + 1)
 
     def _verify(self, node_id: int, *, second_look: bool) -> bool:
+        """Ask the VLM about ``node_id``: its latest detection (first look) or the current
+        frame (second look, from the re-verification viewpoint)."""
         assert self.vlm is not None
         assert self._obs is not None
         graph = self.result.graph
-        box = self._box_in_current_frame(node_id) if second_look else None
-        sighting = self._sighting(node_id)
-        if second_look:
-            if box is None:
-                logger.info("target %d not visible at re-verification", node_id)
-                return False
-            image = self._obs.rgb
-            node = self.builder.objects.node(self.builder.objects.resolve(node_id))
-            label, conf = node.label, node.confidence
+        node = self.builder.objects.node(self.builder.objects.resolve(node_id))
+        sighting = None if second_look else self._sighting(node_id)
+        if sighting is not None:
+            image, box = sighting.rgb, sighting.box
+            label, conf = sighting.label, sighting.confidence
         else:
-            if sighting is None:
-                box = self._box_in_current_frame(node_id)
-                if box is None:
-                    return True  # nothing to show; the second look decides
-                image = self._obs.rgb
-                node = self.builder.objects.node(self.builder.objects.resolve(node_id))
-                label, conf = node.label, node.confidence
-            else:
-                image, box, label, conf = (
-                    sighting.rgb,
-                    sighting.box,
-                    sighting.label,
-                    sighting.confidence,
-                )
+            box_now = self._box_in_current_frame(node_id)
+            if box_now is None:
+                if second_look:
+                    logger.info("target %d not visible at re-verification", node_id)
+                    return False
+                return True  # nothing to show yet; the second look decides
+            image, box = self._obs.rgb, box_now
+            label, conf = node.label, node.confidence
         room = self._current_room(graph)
         room_labels = (
             [graph.object(o).label for o in graph.objects_of_room(room)] if room is not None else []
@@ -512,6 +504,7 @@ class Navigator:
                 second_look=second_look,
                 room_labels=room_labels,
                 confidence=conf,
+                object_box=(node.position, node.size),
             )
         )
         return bool(decision.choice)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from strive.core.checks import check_array, check_in_range, check_int
+from strive.core.checks import check_array, check_finite_float, check_in_range, check_int
 from strive.core.errors import InputError
 from strive.core.graph import SceneGraph
 from strive.prompt.context import PromptContext
@@ -252,6 +252,7 @@ def _verification(
     room_labels: Sequence[str],
     confidence: float | None,
     second_look: bool,
+    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
 ) -> VLMRequest:
     arr = _check_image(image)
     h, w = arr.shape[:2]
@@ -268,6 +269,15 @@ def _verification(
         info["confidence"] = round(check_in_range(confidence, "confidence", 0.0, 1.0), 2)
     info["box_xyxy"] = list(box)
     info["image_size"] = [w, h]
+    if object_box is not None:
+        centre, size = object_box
+        c = [round(check_finite_float(v, "object_box centre"), 2) for v in centre]
+        sz = [round(check_finite_float(v, "object_box size"), 2) for v in size]
+        if len(c) != 3 or len(sz) != 3 or min(sz) < 0:
+            raise InputError(f"object_box must be ((x, y, z), (dx, dy, dz)); got {object_box}")
+        info["position"] = c
+        info["size"] = sz
+        info["bottom_height"] = round(max(c[2] - sz[2] / 2.0, 0.0), 2)
     labels = [str(s) for s in room_labels]
     if labels:
         info["room_objects"] = labels
@@ -305,6 +315,7 @@ def verification_request(
     object_id: int,
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
+    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
 ) -> VLMRequest:
     """Context-aware verification of a detected target (purpose ``"verify"``).
 
@@ -324,6 +335,9 @@ def verification_request(
         Labels of the other objects seen in the same room (context for the model).
     confidence : float, optional
         Detector confidence in [0, 1].
+    object_box : ((x, y, z), (dx, dy, dz)), optional
+        The object node's 3-D box (centre and size, metres): sent as ``position``, ``size``
+        and ``bottom_height`` so that the model can weigh the geometry too.
 
     Returns
     -------
@@ -340,6 +354,7 @@ def verification_request(
         room_labels=room_labels,
         confidence=confidence,
         second_look=False,
+        object_box=object_box,
     )
 
 
@@ -352,6 +367,7 @@ def reverification_request(
     object_id: int,
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
+    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
 ) -> VLMRequest:
     """The second look from the re-verification viewpoint (purpose ``"reverify"``).
 
@@ -366,6 +382,7 @@ def reverification_request(
         room_labels=room_labels,
         confidence=confidence,
         second_look=True,
+        object_box=object_box,
     )
 
 

@@ -348,6 +348,7 @@ def verify_target(
     second_look: bool = False,
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
+    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
 ) -> Decision:
     """Ask whether the detection in ``box_xyxy`` of ``image`` is the target.
 
@@ -367,6 +368,8 @@ def verify_target(
         Labels of other objects seen in the same room.
     confidence : float, optional
         Detector confidence.
+    object_box : ((x, y, z), (dx, dy, dz)), optional
+        The object node's 3-D box, metres (see :func:`strive.prompt.verification_request`).
 
     Returns
     -------
@@ -383,6 +386,7 @@ def verify_target(
         object_id=object_id,
         room_labels=room_labels,
         confidence=confidence,
+        object_box=object_box,
     )
     purpose = request.purpose
     session = _Session(vlm)

@@ -146,6 +146,48 @@ def _noisy_or(a: float, b: float) -> float:
     return 1.0 - (1.0 - a) * (1.0 - b)
 
 
+#: Labels of things that may be flat and hang on a wall (the geometric check lets them pass).
+FLAT_WALL_LABELS = frozenset(
+    {
+        "tv_monitor",
+        "television",
+        "tv",
+        "monitor",
+        "painting",
+        "picture",
+        "poster",
+        "mirror",
+        "clock",
+        "wall clock",
+        "whiteboard",
+        "window",
+        "curtain",
+        "towel",
+        "shelf",
+    }
+)
+
+#: A detection thinner than this (horizontal extent, metres) ...
+FLAT_MAX_DEPTH_M = 0.1
+#: ... whose lowest point is higher than this above the floor counts as a flat wall object.
+FLAT_MIN_BOTTOM_M = 0.6
+
+
+def _flat_on_wall(det: Mapping[str, Any]) -> tuple[float, float] | None:
+    """``(depth, bottom height)`` when the detection's 3-D box is flat and wall-mounted."""
+    size = det.get("size")
+    bottom = det.get("bottom_height")
+    if not isinstance(size, list) or len(size) != 3 or not isinstance(bottom, int | float):
+        return None
+    try:
+        depth = min(float(size[0]), float(size[1]))
+    except (TypeError, ValueError):
+        return None
+    if depth < FLAT_MAX_DEPTH_M and float(bottom) > FLAT_MIN_BOTTOM_M:
+        return depth, float(bottom)
+    return None
+
+
 class OfflineReasoner:
     """A :class:`~strive.protocols.VLM` that reasons from co-occurrence statistics.
 
@@ -314,6 +356,14 @@ class OfflineReasoner:
                 "is_target": False,
                 "confidence": 0.9,
                 "reason": f"The detector label {label!r} does not name the {target}.",
+            }
+        flat = _flat_on_wall(det)
+        if flat is not None and not any(same_label(target, f) for f in FLAT_WALL_LABELS):
+            return {
+                "is_target": False,
+                "confidence": 0.8,
+                "reason": f"The detection is flat ({flat[0]:.2f} m deep) and hangs "
+                f"{flat[1]:.2f} m above the floor: more likely a picture of a {target}.",
             }
         conf = float(det.get("confidence", 0.5))
         room = [str(s) for s in det.get("room_objects", [])]
