@@ -721,3 +721,37 @@ def test_frames_whose_width_is_not_a_multiple_of_eight() -> None:
     assert instance_points(
         obs, Detection(mask=mask[:, ::-1].copy(), label="x", confidence=0.5)
     ).size
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_edges_match_a_pair_by_pair_brute_force(seed: int) -> None:
+    from strive.geometry import line_cells, line_of_sight, world_to_cell
+
+    rng = np.random.default_rng(seed)
+    grid = rng.random(SPEC.shape) > 0.04  # scattered obstacles
+    objs = [_obj(i, *rng.uniform([0.3, 0.3], [5.7, 3.7]), size=0.3) for i in range(6)]
+    vps = [_vp(i, *rng.uniform([0.1, 0.1], [5.9, 3.9])) for i in range(5)]
+    got = set(_pairs(object_viewpoint_edges(objs, vps, grid, SPEC, fallback="none")))
+    checked = 0
+    for o in objs:
+        c = np.asarray(o.position[:2])
+        for v in vps:
+            p = np.asarray(v.position[:2])
+            near = np.clip(p, c - 0.15, c + 0.15)
+            d = float(np.hypot(*(p - near)))
+            if d > 2.5:
+                expected = False
+            elif d <= 0.05:
+                expected = True
+            else:
+                end = near + (p - near) / d * 0.05
+                a, b = world_to_cell(np.stack([p, end]), SPEC)
+                sampled = line_of_sight(grid, a, b)
+                cells = line_cells(a, b)
+                bresenham = bool(grid[cells[:, 0], cells[:, 1]].all())
+                if sampled != bresenham:
+                    continue  # the line grazes a diagonal gap: the discrete answer is ambiguous
+                expected = sampled
+            checked += 1
+            assert ((o.id, v.id) in got) == expected, (o.id, v.id)
+    assert checked >= 25

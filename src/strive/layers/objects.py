@@ -905,6 +905,24 @@ class ObjectLayer:
 # object-viewpoint edges
 
 
+def _lines_of_sight(
+    grid: NDArray[np.bool_], starts: NDArray[np.int64], ends: NDArray[np.int64]
+) -> NDArray[np.bool_]:
+    """:func:`lines_of_sight`, called per group of equal sample count.
+
+    ``lines_of_sight`` samples every segment of a call as finely as the call's longest one,
+    so one segment's answer could depend on the others; grouping by the segment's own sample
+    count makes every answer equal to that of a call with the segment alone.
+    """
+    out = np.zeros(starts.shape[0], dtype=bool)
+    length = np.hypot(*(ends - starts).T.astype(np.float64))
+    k = np.ceil(length / 0.5).astype(np.int64)
+    for kk in np.unique(k):
+        sel = np.flatnonzero(k == kk)
+        out[sel] = lines_of_sight(grid, starts[sel], ends[sel])
+    return out
+
+
 def object_viewpoint_edges(
     objects: Sequence[ObjectNode],
     viewpoints: Sequence[ViewpointNode],
@@ -995,19 +1013,24 @@ def object_viewpoint_edges(
     start_c = world_to_cell(np.broadcast_to(vxy[None], end_xy.shape).reshape(-1, 2), spec)
     end_c = world_to_cell(end_xy.reshape(-1, 2), spec)
     # Sight lines must start and end inside the grid.
-    ok_bounds = cells_in_bounds(start_c, spec) & cells_in_bounds(end_c, spec)
-    visible = np.zeros(start_c.shape[0], dtype=bool)
-    idx = np.flatnonzero(ok_bounds & ~inside.ravel())
-    if idx.size:
-        visible[idx] = lines_of_sight(grid, start_c[idx], end_c[idx])
-    visible |= inside.ravel()
-    seen = visible.reshape(dist.shape)
+    ok_bounds = (cells_in_bounds(start_c, spec) & cells_in_bounds(end_c, spec)).reshape(dist.shape)
+    seen = np.array(inside, dtype=bool)  # (O, V): line of sight, computed only where needed
+    seen_flat = seen.reshape(-1)  # a view
+
+    def check(mask: NDArray[np.bool_]) -> None:
+        idx = np.flatnonzero((mask & ok_bounds & ~inside).ravel())
+        if idx.size:
+            seen_flat[idx] = _lines_of_sight(grid, start_c[idx], end_c[idx])
+
+    check(dist <= radius)
     covered = seen & (dist <= radius)
     pairs: set[tuple[int, int]] = set()
     for oi, vi in zip(*np.nonzero(covered), strict=True):
         pairs.add((objs[oi].id, vps[vi].id))
     if fallback != "none":
-        for oi in np.flatnonzero(~covered.any(axis=1)):
+        lonely: NDArray[np.bool_] = ~np.any(covered, axis=1)
+        check(lonely[:, None] & (dist > radius))
+        for oi in np.flatnonzero(lonely):
             vis = np.flatnonzero(seen[oi])
             if vis.size:
                 vi = int(vis[np.argmin(dist[oi, vis])])
