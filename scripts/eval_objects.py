@@ -18,8 +18,8 @@ Scores per detector profile:
 
 Usage::
 
-    python scripts/eval_objects.py [--houses PATH] [--n-houses 8] [--per-room 2]
-        [--detector perfect realistic] [--json OUT.json]
+    python scripts/eval_objects.py [--houses PATH] [--n-houses 8] [--per-room 2] [--seed 0]
+        [--detector perfect realistic] [--config JSON] [--json OUT.json]
 """
 
 from __future__ import annotations
@@ -34,38 +34,15 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
-from numpy.typing import NDArray
 
 logger = logging.getLogger("eval_objects")
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("STRIVE_SHARED", REPO / ".." / "shared"))
 DEFAULT_HOUSES = SHARED / "data" / "procthor" / "houses" / "procthor-multiroom.jsonl.gz"
-
-
-class InstanceMaskDetector:
-    """Stand-in perfect detector: one mask per visible instance from the rendered ids.
-
-    Used only when :mod:`strive.sim` has no ``SimDetector``; the report says so.
-    """
-
-    def __init__(self, house: Any, *, min_area_px: int = 50) -> None:
-        self.labels = {o.instance_id: o.label for o in house.objects}
-        self.min_area_px = min_area_px
-
-    def detect(self, observation: Any, *, vocabulary: Sequence[str]) -> list[Any]:
-        from strive.protocols import Detection
-
-        frame_ids: NDArray[np.int32] = observation.instance_ids
-        out = []
-        ids, counts = np.unique(frame_ids[frame_ids > 0], return_counts=True)
-        for i, n in zip(ids.tolist(), counts.tolist(), strict=True):
-            if n >= self.min_area_px and self.labels[i] in vocabulary:
-                out.append(Detection(mask=frame_ids == i, label=self.labels[i], confidence=1.0))
-        return out
 
 
 def walk_positions(
@@ -99,17 +76,13 @@ def walk_positions(
 
 
 def _make_detector(profile: str, house: Any, seed: int) -> tuple[Any, str]:
-    """The simulator's detector for ``profile``, or the stand-in when it does not exist."""
-    try:
-        from strive.sim.detector import SimDetector
-    except ImportError:
-        if profile != "perfect":
-            raise SystemExit(
-                f"strive.sim has no SimDetector yet; profile {profile!r} needs it"
-            ) from None
-        return InstanceMaskDetector(house), "stand-in (rendered instance ids)"
-    rng = np.random.default_rng(seed)
-    return SimDetector(house, profile=profile, rng=rng), f"SimDetector({profile})"
+    """The simulator's detector for ``profile`` (seeded)."""
+    from strive.core import check_option
+    from strive.sim.detector import PROFILES, DetectorProfile, SimDetector
+
+    p = cast(DetectorProfile, check_option(profile, "profile", PROFILES))
+    det = SimDetector(house, profile=p, rng=np.random.default_rng(seed))
+    return det, f"SimDetector({p})"
 
 
 def evaluate_house(
