@@ -16,6 +16,12 @@ Usage::
 
 Houses: the first N houses with at least 4 rooms of ``procthor-multiroom.jsonl.gz`` in the
 shared data (``$STRIVE_SHARED`` or ``<repo>/../shared``), rasterised at 0.05 m with furniture.
+
+``--sim`` uses simulated episodes instead: at each stop the :class:`strive.sim.SimRobot`
+renders 12 RGB-D frames while turning on the spot (30° each), the frames go through
+:class:`strive.mapping.OccupancyMap`, and the layer runs on that map's traversable / free grids
+and frontier clusters; the agent then moves (teleports) to the nearest unvisited viewpoint with
+frontier that the ground truth allows. The same recorded maps are replayed for both methods.
 """
 
 from __future__ import annotations
@@ -26,12 +32,14 @@ import logging
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from strive.layers.viewpoint_maps import (
+    ExplorationStop,
     coverage_quality,
     explore,
     house_grids,
@@ -59,12 +67,77 @@ def replay(grids: Any, stops: list[Any], method: str, upto: int) -> ViewpointLay
         layer.update(
             traversable=st.traversable,
             frontier_clusters=st.frontier_clusters,
-            spec=grids.spec,
+            spec=st.spec if st.spec is not None else grids.spec,
             agent_xy=st.agent_xy,
             step=st.step,
             see_through=st.see_through,
         )
     return layer
+
+
+@dataclass(frozen=True, eq=False)
+class _SimGrids:
+    spec: Any
+    free: Any
+
+
+def sim_explore(
+    house: Any, start_xy: tuple[float, float], *, max_stops: int
+) -> tuple[_SimGrids, list[ExplorationStop]]:
+    """A simulated exploration: look around with the renderer, map, update, teleport."""
+    from skimage.graph import MCP_Geometric
+
+    from strive.geometry import world_to_cell
+    from strive.mapping import OccupancyMap
+    from strive.sim import Renderer, SimRobot, ground_truth_map
+
+    gt = ground_truth_map(house, agent_radius_m=0.18)
+    renderer = Renderer(house)
+    omap = OccupancyMap(center_xy=start_xy)
+    layer = ViewpointLayer()
+    xy = start_xy
+    arrived: int | None = layer.add_viewpoint(xy, step=0)
+    stops: list[ExplorationStop] = []
+    for step in range(max_stops):
+        robot = SimRobot(house, start_xy=xy, start_yaw_rad=0.0, gt_map=gt, renderer=renderer)
+        for _ in range(12):
+            omap.integrate(robot.observe())
+            robot.act("turn_left")
+        if arrived is not None:
+            layer.mark_visited(arrived)
+        spec = omap.spec
+        trav = np.array(omap.traversable)
+        clusters = omap.frontier_clusters(exclude_xy=xy)
+        stop = ExplorationStop(
+            step, xy, np.array(omap.observed), trav, np.array(omap.free), clusters, spec
+        )
+        stops.append(stop)
+        layer.update(
+            traversable=trav,
+            frontier_clusters=clusters,
+            spec=spec,
+            agent_xy=xy,
+            step=step,
+            see_through=stop.see_through,
+        )
+        targets = [
+            n
+            for n in layer.nodes
+            if not n.visited and n.has_frontier and gt.is_traversable(n.position[:2])
+        ]
+        if not targets:
+            break
+        start = world_to_cell(np.array(xy), spec)
+        cost, _ = MCP_Geometric(np.where(trav, 1.0, np.inf)).find_costs(
+            [tuple(int(v) for v in start)]
+        )
+        best = min(
+            targets,
+            key=lambda n: float(cost[tuple(world_to_cell(np.array(n.position[:2]), spec))]),
+        )
+        arrived = best.id
+        xy = (best.position[0], best.position[1])
+    return _SimGrids(spec=omap.spec, free=np.array(omap.free)), stops
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-rooms", type=int, default=4)
     ap.add_argument("--max-stops", type=int, default=60)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--sim", action="store_true", help="simulated RGB-D episodes (strive.sim)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     logging.getLogger("strive.layers.cliques").setLevel(logging.ERROR)
@@ -82,18 +156,33 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[dict[str, Any]] = []
     t_start = time.perf_counter()
     done = 0
-    for idx, house in enumerate(iter_houses(root / "houses" / "procthor-multiroom.jsonl.gz")):
+    house_file = root / "houses" / "procthor-multiroom.jsonl.gz"
+    for idx, house in enumerate(iter_houses(house_file)):
         if done >= args.houses:
             break
         if len(house["rooms"]) < args.min_rooms:
             continue
         grids = house_grids(house, assets=assets)
-        stops = explore(grids, ViewpointLayer(), max_stops=args.max_stops)
+        if args.sim:
+            from strive.core.errors import StriveError
+            from strive.sim import iter_procthor_houses
+
+            sim_house = next(iter_procthor_houses(house_file, indices=[idx]))
+            try:
+                _, stops = sim_explore(sim_house, grids.start_xy, max_stops=args.max_stops)
+            except StriveError as exc:  # e.g. a start the simulator's grid does not allow
+                logger.warning("house %d skipped: %s", idx, exc)
+                continue
+        else:
+            stops = explore(grids, ViewpointLayer(), max_stops=args.max_stops)
         mid = max(1, len(stops) // 2)
         for method in CLIQUE_METHODS:
             for phase, upto in (("mid", mid), ("end", len(stops))):
                 layer = replay(grids, stops, method, upto)
-                q = coverage_quality(layer, stops[upto - 1].observed, grids.free, grids.spec)
+                last = stops[upto - 1]
+                q = coverage_quality(
+                    layer, last.observed, last.see_through, last.spec or grids.spec
+                )
                 rows.append(
                     {
                         "house": idx,

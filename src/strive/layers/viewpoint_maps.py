@@ -334,6 +334,7 @@ class ExplorationStop:
     traversable: NDArray[np.bool_]
     see_through: NDArray[np.bool_]
     frontier_clusters: list[Any]
+    spec: GridSpec | None = None
 
 
 def explore(
@@ -367,7 +368,7 @@ def explore(
         see = grids.free & observed
         front = frontier_mask(trav, observed)
         clusters = frontier_clusters(front, spec, exclude_xy=xy)
-        stop = ExplorationStop(step, xy, observed.copy(), trav, see, clusters)
+        stop = ExplorationStop(step, xy, observed.copy(), trav, see, clusters, spec)
         stops.append(stop)
         if on_stop is not None:
             on_stop(stop)
