@@ -133,15 +133,24 @@ def main(argv: list[str] | None = None) -> int:
     fig.savefig(args.out / "sim-topview.png")
     plt.close(fig)
 
-    # A view with objects in it: from the episode start, turn until the most object pixels show.
-    x, y, yaw = ep.start_xy_yaw
+    # A view with objects in it: over episode starts and twelve headings, the view showing the
+    # most objects (of > 300 valid pixels) with at least 85 % valid depth.
     best = None
-    for k in range(12):
-        robot = SimRobot(house, start_xy=(x, y), start_yaw_rad=yaw + k * math.pi / 6, gt_map=gt)
-        obs = robot.observe()
-        score = len(np.unique(obs.instance_ids)) + 1e-6 * np.count_nonzero(obs.instance_ids)
-        if best is None or score > best[0]:
-            best = (score, obs)
+    starts = generate_episodes(
+        house, rng=np.random.default_rng(args.seed), per_category=3, gt_map=gt
+    )
+    for e in starts:
+        x, y, yaw = e.start_xy_yaw
+        for k in range(12):
+            robot = SimRobot(house, start_xy=(x, y), start_yaw_rad=yaw + k * math.pi / 6, gt_map=gt)
+            obs = robot.observe()
+            valid = np.count_nonzero(obs.depth > 0) / obs.depth.size
+            if valid < 0.85:
+                continue
+            ids, counts = np.unique(obs.instance_ids[obs.depth > 0], return_counts=True)
+            score = int(np.count_nonzero((ids > 0) & (counts > 300))) + valid
+            if best is None or score > best[0]:
+                best = (score, obs)
     assert best is not None
     obs = best[1]
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.3), dpi=110)

@@ -201,3 +201,26 @@ def test_render_benchmark_quick() -> None:
     assert entry["median_ms"] > 0
     assert entry["p95_ms"] >= entry["median_ms"]
     assert entry["objects"] > 0
+
+
+def test_coincident_walls_show_the_camera_rooms_face() -> None:
+    from dataclasses import replace
+
+    from strive.sim.house import Wall
+    from strive.sim.render import _ROOM_TINT
+
+    base = two_rooms(door=False)
+    walls = tuple(w for w in base.walls if w.start_xy != (4.0, 0.0) or w.end_xy != (4.0, 4.0))
+    # the kitchen's face first and longer, so that neither order nor rounding picks the face
+    walls = (
+        Wall((4, 7.3), (4, -0.7), 2.7, room_id=1),
+        Wall((4, 0), (4, 4), 2.7, room_id=0),
+        *walls,
+    )
+    house = replace(base, walls=walls)
+    for x, yaw, room_type in ((2.0, 0.0, "LivingRoom"), (6.0, math.pi, "Kitchen")):
+        f = Renderer(house).render(Pose3D.camera_from_base(x, 2.0, yaw))
+        rgb = f.rgb[240, 200:440].astype(np.float64)
+        hue = rgb / rgb.sum(axis=1, keepdims=True)
+        tint = np.asarray(_ROOM_TINT[room_type][0], dtype=np.float64)
+        assert np.abs(hue - tint / tint.sum()).max() < 0.004

@@ -27,7 +27,7 @@ from strive.core.checks import check_int
 from strive.core.errors import InputError, InputTypeError
 from strive.sim.house import House, HouseRoom, SimObject, Wall, WallHole
 from strive.sim.labels import label_for_type
-from strive.sim.render import shelf_board_tops
+from strive.sim.render import shelf_board_tops, support_height
 
 __all__ = ["OBJECT_SIZES", "generate_house"]
 
@@ -567,11 +567,11 @@ def _add_children(b: _Builder, parent: SimObject) -> None:
     options = _ON_TOP.get(parent.object_type, [])
     if not options:
         return
-    z0, z1 = parent.z_range_m
+    z0 = parent.z_range_m[0]
     if parent.object_type == "ShelvingUnit":
         levels = shelf_board_tops(z0, parent.size[2])[:-1]
     else:
-        levels = [z1]
+        levels = [support_height(parent)]
     c, s = math.cos(parent.yaw_rad), math.sin(parent.yaw_rad)
     taken: list[Box] = []
     for object_type, prob in options:

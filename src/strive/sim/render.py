@@ -1,8 +1,10 @@
 """A 2.5-D ray caster: RGB, depth and per-pixel instance ids of a house from a level camera.
 
 Walls are zero-thickness vertical rectangles with holes; objects are unions of oriented boxes
-(tables are a top slab on four legs so the floor shows beneath them; shelving units are open
-boards with a back panel, so that what lies on a shelf is visible); the floor is the plane
+(tables are a top slab on four legs so the floor shows beneath them; chairs a seat on legs with
+a backrest; sofas and arm chairs a seat block, backrest and armrests; beds a mattress and a
+headboard; toilets a bowl and a tank; shelving units open boards with sides and a back panel,
+so that what lies on a shelf is visible; everything else a solid box); the floor is the plane
 ``z = 0`` and the ceiling the plane at :attr:`House.ceiling_height_m`.
 
 With zero pitch every image column looks along one horizontal ray, so the renderer intersects
@@ -46,17 +48,24 @@ from strive.sim.house import House, SimObject
 
 __all__ = [
     "LABEL_COLORS",
+    "SEAT_TYPES",
     "SHELF_TYPES",
+    "SOFA_TYPES",
     "TABLE_TYPES",
     "RenderedFrame",
     "Renderer",
     "label_color",
     "render_boxes",
     "shelf_board_tops",
+    "support_height",
 ]
 
 #: Types drawn as a top slab on four legs (floor visible underneath).
 TABLE_TYPES = frozenset({"DiningTable", "CoffeeTable", "SideTable", "Desk"})
+#: Types drawn as a seat on four legs (chairs also get a backrest).
+SEAT_TYPES = frozenset({"Chair", "Stool"})
+#: Types drawn as a seat block with a backrest and two armrests.
+SOFA_TYPES = frozenset({"Sofa", "ArmChair"})
 #: Types drawn as open shelves (boards, sides and a back panel).
 SHELF_TYPES = frozenset({"ShelvingUnit", "Shelf", "Bookcase"})
 
@@ -94,6 +103,17 @@ _ROOM_TINT: dict[str, tuple[tuple[int, int, int], tuple[int, int, int]]] = {
 _DEFAULT_TINT = ((210, 210, 205), (140, 130, 120))
 _CEILING = (235, 235, 230)
 _EPS = 1e-6
+
+
+def _inside_polygon(x: float, y: float, polygon: tuple[tuple[float, float], ...]) -> bool:
+    """Even-odd point-in-polygon test."""
+    inside = False
+    n = len(polygon)
+    for i in range(n):
+        (x0, y0), (x1, y1) = polygon[i], polygon[(i + 1) % n]
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+    return inside
 
 
 def _pack(depth: NDArray[np.float64], index: NDArray[np.integer]) -> NDArray[np.int64]:
@@ -141,6 +161,27 @@ def shelf_board_tops(z_bottom_m: float, height_m: float) -> list[float]:
     return [round(z_bottom_m + th + k * (height_m - th) / (n - 1), 6) for k in range(n)]
 
 
+def support_height(obj: SimObject) -> float:
+    """Height (metres above the floor) of the surface things rest on: a seat, a mattress, a
+    toilet bowl rim, else the object's top.
+
+    >>> from strive.sim.house import SimObject
+    >>> support_height(SimObject(1, "Bed", "bed", 0, (0.0, 0.0, 0.4), (2.0, 1.4, 0.8)))
+    0.44
+    """
+    z0 = obj.center[2] - obj.size[2] / 2
+    sz = obj.size[2]
+    fraction = {
+        "Bed": 0.55,
+        "Sofa": 0.5,
+        "ArmChair": 0.5,
+        "Chair": 0.52,
+        "Stool": 1.0,
+        "Toilet": 0.5,
+    }.get(obj.object_type, 1.0)
+    return round(z0 + fraction * sz, 6)
+
+
 def render_boxes(obj: SimObject) -> list[tuple[float, float, float, float, float, float, float]]:
     """The boxes that draw ``obj``: ``(cx, cy, yaw_rad, half_x, half_y, z_bottom, z_top)``.
 
@@ -167,7 +208,50 @@ def render_boxes(obj: SimObject) -> list[tuple[float, float, float, float, float
                 px, py = at(ix * (sx / 2 - leg / 2), iy * (sy / 2 - leg / 2))
                 boxes.append((px, py, yaw, leg / 2, leg / 2, z0, z1 - top))
         return boxes
-    if obj.object_type in SHELF_TYPES and sz > 0.3 and sx > 0.1:
+    kind = obj.object_type
+    if kind in SEAT_TYPES and sz > 0.3 and min(sx, sy) > 0.2:
+        seat = support_height(obj)
+        leg = min(0.04, 0.15 * min(sx, sy))
+        boxes = [(cx, cy, yaw, sx / 2, sy / 2, seat - 0.05, seat)]
+        for ix in (-1, 1):
+            for iy in (-1, 1):
+                px, py = at(ix * (sx / 2 - leg / 2), iy * (sy / 2 - leg / 2))
+                boxes.append((px, py, yaw, leg / 2, leg / 2, z0, seat - 0.05))
+        if kind == "Chair":
+            bx, by = at(-sx / 2 + 0.025, 0.0)
+            boxes.append((bx, by, yaw, 0.025, sy / 2, seat, z1))  # backrest
+        return boxes
+    if kind in SOFA_TYPES and sz > 0.3 and min(sx, sy) > 0.4:
+        seat = support_height(obj)
+        back = min(0.25, 0.3 * sx)
+        arm = min(0.15, 0.12 * sy)
+        bx, by = at(-sx / 2 + back / 2, 0.0)
+        boxes = [
+            (cx, cy, yaw, sx / 2, sy / 2, z0, seat),
+            (bx, by, yaw, back / 2, sy / 2, seat, z1),
+        ]
+        for iy in (-1, 1):
+            px, py = at(back / 2, iy * (sy / 2 - arm / 2))
+            boxes.append((px, py, yaw, (sx - back) / 2, arm / 2, seat, z0 + 0.7 * sz))
+        return boxes
+    if kind == "Bed" and sz > 0.3 and sx > 0.5:
+        mattress = support_height(obj)
+        head = min(0.08, 0.1 * sx)
+        bx, by = at(-sx / 2 + head / 2, 0.0)
+        return [
+            (cx, cy, yaw, sx / 2, sy / 2, z0, mattress),
+            (bx, by, yaw, head / 2, sy / 2, mattress, z1),
+        ]
+    if kind == "Toilet" and sz > 0.3 and sx > 0.3:
+        bowl = support_height(obj)
+        tank = 0.3 * sx
+        tx, ty = at(-sx / 2 + tank / 2, 0.0)
+        bx, by = at(tank / 2, 0.0)
+        return [
+            (bx, by, yaw, (sx - tank) / 2, 0.8 * sy / 2, z0, bowl),
+            (tx, ty, yaw, tank / 2, sy / 2, z0, z1),
+        ]
+    if kind in SHELF_TYPES and sz > 0.3 and sx > 0.1:
         th = min(0.03, 0.1 * sx)
         boxes = []
         bx, by = at(-sx / 2 + th / 2, 0.0)
@@ -216,13 +300,21 @@ class Renderer:
 
         tints = {r.id: _ROOM_TINT.get(r.room_type, _DEFAULT_TINT) for r in house.rooms}
         # Wall pieces -------------------------------------------------------------------
-        p0, p1, bot, top, col = [], [], [], [], []
+        p0, p1, bot, top, col, inside = [], [], [], [], [], []
+        rooms = {r.id: r for r in house.rooms}
         for w in house.walls:
             length = w.length_m
             if length < 1e-9:
                 continue
             ux = (w.end_xy[0] - w.start_xy[0]) / length
             uy = (w.end_xy[1] - w.start_xy[1]) / length
+            # Which side of the wall (along the normal (-uy, ux)) its room lies on: coincident
+            # walls of two rooms then resolve to the one facing the camera.
+            side = 0.0
+            if w.room_id in rooms:
+                mx = 0.5 * (w.start_xy[0] + w.end_xy[0]) - uy * 0.01
+                my = 0.5 * (w.start_xy[1] + w.end_xy[1]) + ux * 0.01
+                side = 1.0 if _inside_polygon(mx, my, rooms[w.room_id].polygon) else -1.0
             tint = (
                 tints.get(w.room_id, _DEFAULT_TINT)[0]
                 if w.room_id is not None
@@ -234,12 +326,14 @@ class Renderer:
                 bot.append(b)
                 top.append(t)
                 col.append(tint)
+                inside.append(side)
         self._w_p0 = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
         self._w_e = np.asarray(p1, dtype=np.float64).reshape(-1, 2) - self._w_p0
         self._w_bot = np.asarray(bot, dtype=np.float64)
         self._w_top = np.asarray(top, dtype=np.float64)
         self._w_col = np.asarray(col, dtype=np.float64).reshape(-1, 3)
         self._w_full = (self._w_bot <= 1e-6) & (self._w_top >= self._ceiling_m - 1e-6)
+        self._w_inside = np.asarray(inside, dtype=np.float64)
         ln = np.hypot(self._w_e[:, 0], self._w_e[:, 1])
         self._w_n = (
             np.stack([-self._w_e[:, 1], self._w_e[:, 0]], axis=1) / np.maximum(ln, 1e-12)[:, None]
@@ -360,6 +454,10 @@ class Renderer:
                 z = z_num * inv
                 s = s_num * inv
             hit = (z > _EPS) & (s >= -1e-9) & (s <= 1 + 1e-9) & (np.abs(denom) > 1e-12)
+            # 0.1 mm farther for walls seen from the back, so that the face of the camera's
+            # room wins over a coincident wall of the next room
+            cam_side = np.sign(-(rel[:, 0] * self._w_n[:, 0] + rel[:, 1] * self._w_n[:, 1]))
+            z = z + 1e-4 * ((cam_side != self._w_inside) & (self._w_inside != 0))
             zf = np.where(hit & self._w_full, z, np.inf)
             k_stop = np.argmin(zf, axis=1)
             cols = np.arange(w_img)
