@@ -371,21 +371,23 @@ def _instance_points(
     stride = max(1, math.ceil(math.sqrt(n_px / cfg.max_pixels_per_detection)))
     sub_s = sub[::stride, ::stride]
     dep = obs.depth[r0:r1:stride, c0:c1:stride]
-    with np.errstate(invalid="ignore"):
-        ok = sub_s & np.isfinite(dep) & (dep >= cfg.depth_min_m) & (dep <= cfg.depth_max_m)
+    # NaN compares False and inf exceeds the maximum, so two comparisons validate depth.
+    ok = sub_s & (dep >= cfg.depth_min_m) & (dep <= cfg.depth_max_m)
     vv, uu = np.nonzero(ok)
     if vv.size == 0:
         return np.empty((0, 3)), False
     z = dep[vv, uu].astype(np.float64)
     cam = obs.intrinsics
-    u = (uu * stride + c0).astype(np.float64)
-    v = (vv * stride + r0).astype(np.float64)
-    x = (u - cam.cx) * (z / cam.fx)
-    y = (v - cam.cy) * (z / cam.fy)
-    rot = obs.camera2world.rotation
-    pts = np.stack([x, y, z], axis=1) @ rot.T + np.asarray(obs.camera2world.position)
+    ray = np.empty((z.shape[0], 3))
+    ray[:, 0] = uu * (stride / cam.fx) + (c0 - cam.cx) / cam.fx
+    ray[:, 1] = vv * (stride / cam.fy) + (r0 - cam.cy) / cam.fy
+    ray[:, 2] = 1.0
+    ray *= z[:, None]
+    pts = ray @ obs.camera2world.rotation.T + np.asarray(obs.camera2world.position)
     if cfg.cluster == "grid":
         keep = _main_cluster_mask(pts, cfg.cluster_cell_m)
+    elif float(z.max() - z.min()) <= cfg.cluster_gap_m:
+        keep = np.ones(z.shape[0], dtype=bool)  # no depth gap can exist
     else:
         keep = _depth_gap_mask(z, cfg.cluster_gap_m)
     if cfg.min_height_m is not None:
