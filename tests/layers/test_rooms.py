@@ -387,3 +387,20 @@ def test_room_layer_classify_frontier() -> None:
     layer.update(**arrays, spec=spec_of(occ.shape))
     edge = [[99 * RES + 0.025, (r + 0.5) * RES] for r in range(20, 40)]
     assert layer.classify_frontier(edge) == "true"
+
+
+def test_furniture_filter_merges_a_room_split_by_furniture() -> None:
+    occ, free = two_rooms()
+    # A bed, a wardrobe and a desk in room A: the erosion splits the room between them.
+    occ[6:40, 20:50] = True
+    occ[50:74, 6:20] = True
+    occ[60:74, 40:69] = True
+    free &= ~occ
+    spec = spec_of(occ.shape)
+    plain = segment_occupancy(occ, free, spec)
+    assert len(plain.rooms) == 3
+    seg = segment_occupancy(occ, free, spec, params=RoomParams(furniture_min_width_m=0.25))
+    check_contract(seg, spec)
+    assert len(seg.rooms) == 2  # the door between A and B is still a room boundary
+    assert seg.adjacency == ((1, 2),)
+    assert len(np.unique(seg.labels[:, :69][free[:, :69]])) == 1

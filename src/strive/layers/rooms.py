@@ -115,6 +115,17 @@ class RoomParams(FrozenModel):
         Neighbouring segments are merged when their shared border is longer than this × the
         diameter of the largest disc inscribed in the smaller one (not a doorway-like
         constriction); 0 disables the merge (the paper's plain method).
+    furniture_min_width_m : float
+        Occupancy input only; 0 (default) disables. When > 0, occupied blobs at least this
+        thick in every direction are taken as furniture (walls are thin), and neighbouring
+        segments are merged unless their shared border is a gap in a wall line: walking on
+        from both ends along the border stays on occupied cells for ``door_wall_run_m`` and
+        touches a thin wall. Use it for furnished robot maps (0.25 is a good value); on bare
+        maps it costs some precision (docs/rooms.md).
+    wall_bridge_m : float
+        Longest wall stretch hidden behind furniture that the furniture filter restores.
+    door_wall_run_m : float
+        How far a wall must continue in line beyond both ends of a doorway.
     viewpoint_radius_m : float
         A viewpoint outside every room is assigned to the room of the nearest labelled cell
         within this distance, else to no room.
@@ -131,6 +142,9 @@ class RoomParams(FrozenModel):
     min_room_area_m2: float = Field(default=0.5, ge=0.0)
     merge_ratio: float = Field(default=0.9, ge=0.0)
     seed_resolution_m: float = Field(default=0.1, gt=0.0)
+    furniture_min_width_m: float = Field(default=0.0, ge=0.0)
+    wall_bridge_m: float = Field(default=3.0, gt=0.0)
+    door_wall_run_m: float = Field(default=0.2, gt=0.0)
     viewpoint_radius_m: float = Field(default=0.5, ge=0.0)
 
     @model_validator(mode="after")
@@ -607,8 +621,120 @@ def _flood(
     return out
 
 
+def _door_like(
+    cells: NDArray[np.int64],
+    blocked: NDArray[np.bool_],
+    thin: NDArray[np.bool_],
+    run: int,
+) -> bool:
+    """Whether a contact piece (cells, (N, 2) row/col) is a gap in a wall line.
+
+    Walking on from both ends of the piece along its main axis must stay on blocked cells for
+    ``run`` cells (the wall continues in line with the gap), and one of the two runs must touch a
+    thin wall (not furniture only).
+    """
+    c = cells.astype(np.float64)
+    mean = c.mean(axis=0)
+    cov = np.cov((c - mean).T) if len(c) > 1 else np.eye(2)
+    _, vecs = np.linalg.eigh(cov)
+    u = vecs[:, -1]
+    t = (c - mean) @ u
+    h, w = blocked.shape
+    any_thin = False
+    for end, sign in ((t.min(), -1.0), (t.max(), 1.0)):
+        steps = end + sign * np.arange(1, run + 1, dtype=np.float64)
+        q = np.rint(mean[None, :] + steps[:, None] * u[None, :]).astype(np.int64)
+        if (
+            (q[:, 0] < 0).any()
+            or (q[:, 0] >= h).any()
+            or (q[:, 1] < 0).any()
+            or (q[:, 1] >= w).any()
+        ):
+            return False
+        if not blocked[q[:, 0], q[:, 1]].all():
+            return False
+        any_thin = any_thin or bool(thin[q[:, 0], q[:, 1]].any())
+    return any_thin
+
+
+def _merge_furniture(
+    labels: NDArray[np.int32],
+    space: NDArray[np.bool_],
+    thin: NDArray[np.bool_],
+    spec: GridSpec,
+    run_m: float,
+) -> NDArray[np.int32]:
+    """Merge neighbours whose shared border is mostly not a gap in a wall line.
+
+    On occupancy maps furniture is occupied like walls, so the erosion can split a furnished
+    room at the gaps between furniture and between furniture and walls. Such a border ends on
+    furniture or meets a wall at an angle; a doorway's border continues a wall line at both
+    ends (:func:`_door_like`). Pairs whose contact is mostly not door-like are merged.
+    """
+    import cv2
+
+    n = int(labels.max())
+    if n < 2:
+        return labels
+    k3 = np.ones((3, 3), np.uint8)
+    blocked = cv2.dilate((~space).view(np.uint8), k3).astype(bool)
+    thin_d = cv2.dilate(thin.view(np.uint8), k3).astype(bool)
+    run = max(int(round(run_m / spec.resolution_m)), 2)
+    contact: dict[tuple[int, int], list[NDArray[np.int64]]] = {}
+    for u, v, dr, dc in (
+        (labels[:, :-1], labels[:, 1:], 0, 1),
+        (labels[:-1, :], labels[1:, :], 1, 0),
+    ):
+        m = (u != v) & (u > 0) & (v > 0)
+        rr, cc = np.nonzero(m)
+        a, b = u[m], v[m]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        for x, y in set(zip(lo.tolist(), hi.tolist(), strict=True)):
+            sel = (lo == x) & (hi == y)
+            pts = np.concatenate(
+                [np.stack([rr[sel], cc[sel]], 1), np.stack([rr[sel] + dr, cc[sel] + dc], 1)]
+            )
+            contact.setdefault((x, y), []).append(pts)
+    parent = list(range(n + 1))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for (x, y), parts in contact.items():
+        pts = np.unique(np.concatenate(parts), axis=0)
+        r0, c0 = pts.min(axis=0)
+        r1, c1 = pts.max(axis=0)
+        mask = np.zeros((r1 - r0 + 3, c1 - c0 + 3), np.uint8)
+        mask[pts[:, 0] - r0 + 1, pts[:, 1] - c0 + 1] = 1
+        npc, comp = cv2.connectedComponents(cv2.dilate(mask, k3), connectivity=8)
+        door, other = 0, 0
+        ids = comp[pts[:, 0] - r0 + 1, pts[:, 1] - c0 + 1]
+        for i in range(1, npc):
+            piece = pts[ids == i]
+            if len(piece) < 4:
+                continue
+            if _door_like(piece, blocked, thin_d, run):
+                door += len(piece)
+            else:
+                other += len(piece)
+        if other > door:
+            a, b = find(x), find(y)
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    lut = np.array([find(i) for i in range(n + 1)], dtype=np.int32)
+    out: NDArray[np.int32] = lut[labels]
+    return out
+
+
 def _segment_labels(
-    wall: NDArray[np.bool_], scene: NDArray[np.bool_], spec: GridSpec, p: RoomParams
+    wall: NDArray[np.bool_],
+    scene: NDArray[np.bool_],
+    spec: GridSpec,
+    p: RoomParams,
+    thin: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.int32]:
     labels = np.zeros(spec.shape, dtype=np.int32)
     space = scene & ~wall
@@ -621,6 +747,10 @@ def _segment_labels(
     if not flooded.any():
         return labels
     flooded = _merge_small(flooded, _area_px(p.min_room_area_m2, spec))
+    if thin is not None:
+        flooded = _merge_furniture(
+            flooded, sub_space, np.ascontiguousarray(thin[box]), sub_spec, p.door_wall_run_m
+        )
     if p.merge_ratio > 0:
         flooded = _merge_open(flooded, sub_space, p.merge_ratio)
     labels[box] = flooded
@@ -699,11 +829,38 @@ def segment_occupancy(
     occ = _grid(occupied, "occupied", spec, bool)
     fr = _grid(free, "free", spec, bool) & ~occ
     wall = _remove_small(occ, _area_px(p.speckle_max_area_m2, spec), connectivity=8)
+    thin = _thin_walls(wall, spec, p) if p.furniture_min_width_m > 0 else None
     known = fr | occ
     space = (fr | (occ & ~wall)) | _fill_small_holes(
         known, _area_px(p.fill_unknown_max_area_m2, spec)
     )
-    return _finish(_segment_labels(wall, space, spec, p), spec)
+    return _finish(_segment_labels(wall, space, spec, p, thin), spec)
+
+
+def _thin_walls(occ: NDArray[np.bool_], spec: GridSpec, p: RoomParams) -> NDArray[np.bool_]:
+    """Occupied cells that look like walls: thin structures, bridged behind furniture.
+
+    Blobs at least ``furniture_min_width_m`` thick in every direction (a morphological opening
+    with a disc of that diameter) are furniture and become part of the room. Wall lines hidden
+    behind furniture are restored by closing the remaining thin walls along rows and columns
+    over ``wall_bridge_m`` and keeping the bridged cells that were occupied (door gaps are free,
+    so they stay open).
+    """
+    import cv2
+
+    d = max(int(round(p.furniture_min_width_m / spec.resolution_m)), 1)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
+    o8 = occ.view(np.uint8)
+    blobs = cv2.morphologyEx(o8, cv2.MORPH_OPEN, disc)
+    rim = max(int(round(0.1 / spec.resolution_m)), 1)
+    near = cv2.dilate(blobs, np.ones((2 * rim + 1, 2 * rim + 1), np.uint8)).astype(bool)
+    thin = occ & ~near
+    n = max(int(round(p.wall_bridge_m / spec.resolution_m)), 1) | 1
+    t8 = thin.view(np.uint8)
+    rows = cv2.morphologyEx(t8, cv2.MORPH_CLOSE, np.ones((1, n), np.uint8)).astype(bool)
+    cols = cv2.morphologyEx(t8, cv2.MORPH_CLOSE, np.ones((n, 1), np.uint8)).astype(bool)
+    out: NDArray[np.bool_] = thin | ((rows | cols) & occ)
+    return out
 
 
 def wall_mask_from_evidence(
