@@ -454,6 +454,12 @@ def frontier_segments(
     return out
 
 
+def _nearest_centre(pts: NDArray[np.float64], centres: NDArray[np.float64]) -> NDArray[np.intp]:
+    d2 = (pts[:, None, 0] - centres[None, :, 0]) ** 2 + (pts[:, None, 1] - centres[None, :, 1]) ** 2
+    out: NDArray[np.intp] = np.argmin(d2, axis=1)
+    return out
+
+
 def _split_cluster(pts: NDArray[np.float64], max_len: float) -> list[NDArray[np.float64]]:
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     diag = float(np.hypot(*(hi - lo)))
@@ -462,29 +468,33 @@ def _split_cluster(pts: NDArray[np.float64], max_len: float) -> list[NDArray[np.
     if k == 1:
         return [pts]
     mean = pts.mean(axis=0)
-    seeds = [int(np.argmax(np.hypot(*(pts - mean).T)))]
-    d = np.hypot(*(pts - pts[seeds[0]]).T)
+    # seeds and Lloyd steps on an even subsample of at most 256 points; all points at the end
+    sample = pts[:: max(1, pts.shape[0] // 256)]
+    seeds = [int(np.argmax(np.hypot(*(sample - mean).T)))]
+    d = np.hypot(*(sample - sample[seeds[0]]).T)
     for _ in range(k - 1):
         nxt = int(np.argmax(d))
         seeds.append(nxt)
-        d = np.minimum(d, np.hypot(*(pts - pts[nxt]).T))
-    centres = pts[seeds]
-    owner = np.zeros(pts.shape[0], dtype=np.int64)
+        d = np.minimum(d, np.hypot(*(sample - sample[nxt]).T))
+    centres = sample[seeds]
+    owner = _nearest_centre(sample, centres)
     for _ in range(10):  # a few Lloyd (k-means) steps even the parts out
-        dist = np.hypot(
-            pts[:, None, 0] - centres[None, :, 0], pts[:, None, 1] - centres[None, :, 1]
-        )
-        new_owner = np.argmin(dist, axis=1)
-        if _ > 0 and np.array_equal(new_owner, owner):
+        count = np.bincount(owner, minlength=k)
+        sx = np.bincount(owner, weights=sample[:, 0], minlength=k)
+        sy = np.bincount(owner, weights=sample[:, 1], minlength=k)
+        filled = count > 0
+        centres = centres.copy()
+        centres[filled] = np.stack([sx[filled], sy[filled]], axis=1) / count[filled, None]
+        new_owner = _nearest_centre(sample, centres)
+        if np.array_equal(new_owner, owner):
             break
         owner = new_owner
-        centres = np.array(
-            [pts[owner == j].mean(axis=0) if np.any(owner == j) else centres[j] for j in range(k)]
-        )
-    # Order the parts along the cluster: by the seed's position along the principal axis.
+    owner = _nearest_centre(pts, centres)
     parts = [pts[owner == j] for j in range(k) if np.any(owner == j)]
+    # Order the parts along the cluster's principal axis.
     centred = pts - mean
-    axis = np.linalg.svd(centred, full_matrices=False)[2][0] if pts.shape[0] > 1 else np.ones(2)
+    _, vecs = np.linalg.eigh(centred.T @ centred)
+    axis = vecs[:, -1]
     if axis[np.argmax(np.abs(axis))] < 0:
         axis = -axis
     parts.sort(key=lambda q: float((q.mean(axis=0) - mean) @ axis))
