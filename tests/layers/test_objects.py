@@ -755,3 +755,37 @@ def test_edges_match_a_pair_by_pair_brute_force(seed: int) -> None:
             checked += 1
             assert ((o.id, v.id) in got) == expected, (o.id, v.id)
     assert checked >= 25
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    data=st.lists(
+        st.tuples(st.integers(0, 3), st.floats(0.5, 5.0, allow_nan=False)), min_size=1, max_size=40
+    ),
+    gap=st.floats(0.05, 1.0),
+)
+def test_batched_depth_gap_equals_the_one_mask_reference(
+    data: list[tuple[int, float]], gap: float
+) -> None:
+    from strive.layers.objects import _depth_gap_keep, _depth_gap_mask
+
+    det = np.array([d for d, _ in data], dtype=np.int64)
+    z = np.array([v for _, v in data])
+    got = _depth_gap_keep(z, det, gap)
+    for i in np.unique(det):
+        sel = det == i
+        np.testing.assert_array_equal(got[sel], _depth_gap_mask(z[sel], gap))
+
+
+def test_batched_instances_equal_one_at_a_time() -> None:
+    chair_a: Box = ((2.5, 0.25, 0.45), (0.4, 0.4, 0.9))
+    chair_b: Box = ((3.5, -0.6, 0.45), (0.4, 0.4, 0.9))
+    obs, ids = _render([chair_a, chair_b, BOX, WALL], 0.0, 0.0, 0.0)
+    dets = [
+        Detection(mask=ids == k, label="x", confidence=0.9) for k in range(3) if (ids == k).any()
+    ]
+    layer = ObjectLayer()
+    layer.integrate(obs, dets)
+    for node, det in zip(layer.nodes, dets, strict=True):
+        alone = instance_points(obs, det)
+        np.testing.assert_allclose(np.sort(layer.points(node.id), axis=0), np.sort(alone, axis=0))

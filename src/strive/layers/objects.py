@@ -299,7 +299,10 @@ _CUBE = np.ones((3, 3, 3), dtype=bool)
 
 
 def _depth_gap_mask(z: NDArray[np.float64], gap_m: float) -> NDArray[np.bool_]:
-    """Which depths belong to the most populated run of sorted depths without a gap > ``gap_m``."""
+    """Which depths belong to the most populated run of sorted depths without a gap > ``gap_m``.
+
+    The one-mask reference of the batched :func:`_depth_gap_keep` (cross-checked in tests).
+    """
     if z.shape[0] <= 1:
         return np.ones(z.shape[0], dtype=bool)
     order = np.argsort(z, kind="stable")
@@ -344,10 +347,10 @@ def _validate_detection(
     return mask, label, c
 
 
-def _instance_points(
+def _mask_samples(
     obs: Observation, mask: NDArray[np.bool_], name: str, cfg: ObjectConfig
-) -> tuple[NDArray[np.float64], bool]:
-    """Main-cluster voxel centroids of one mask; ``(points, had_valid_depth)``."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Sampled mask pixels with valid depth: normalised ray ``x``, ``y`` and depth ``z``."""
     if mask.flags.c_contiguous and mask.shape[1] % 8 == 0:
         # Scan 8 pixels per machine word: the row test is the costliest step of big frames.
         row_any = np.bitwise_or.reduce(mask.view(np.uint64), axis=1) != 0
@@ -374,27 +377,114 @@ def _instance_points(
     # NaN compares False and inf exceeds the maximum, so two comparisons validate depth.
     ok = sub_s & (dep >= cfg.depth_min_m) & (dep <= cfg.depth_max_m)
     vv, uu = np.nonzero(ok)
-    if vv.size == 0:
-        return np.empty((0, 3)), False
-    z = dep[vv, uu].astype(np.float64)
     cam = obs.intrinsics
-    ray = np.empty((z.shape[0], 3))
-    ray[:, 0] = uu * (stride / cam.fx) + (c0 - cam.cx) / cam.fx
-    ray[:, 1] = vv * (stride / cam.fy) + (r0 - cam.cy) / cam.fy
+    x = (uu * (stride / cam.fx) + (c0 - cam.cx) / cam.fx).astype(np.float64, copy=False)
+    y = (vv * (stride / cam.fy) + (r0 - cam.cy) / cam.fy).astype(np.float64, copy=False)
+    return x, y, dep[vv, uu].astype(np.float64)
+
+
+#: Bits per axis of the batched voxel key (the top 9 bits hold the detection index).
+_KEY_BITS = 18
+_KEY_OFFSET = 1 << (_KEY_BITS - 1)
+_MAX_BATCH = 1 << 9
+
+
+def _instances_points(
+    obs: Observation, masks: Sequence[NDArray[np.bool_]], names: Sequence[str], cfg: ObjectConfig
+) -> list[tuple[NDArray[np.float64], bool]]:
+    """Main-cluster voxel centroids of each mask; ``(points, had_valid_depth)`` per mask.
+
+    Sampling runs per mask; back-projection, the depth-gap cluster and the voxel grid run
+    once over the pixels of all masks (the voxel key carries the mask index).
+    """
+    n = len(masks)
+    if n == 0:
+        return []
+    samples = [_mask_samples(obs, m, nm, cfg) for m, nm in zip(masks, names, strict=True)]
+    counts = np.array([s[2].shape[0] for s in samples], dtype=np.int64)
+    out: list[tuple[NDArray[np.float64], bool]] = [(np.empty((0, 3)), bool(c > 0)) for c in counts]
+    total = int(counts.sum())
+    if total == 0:
+        return out
+    z = np.concatenate([s[2] for s in samples])
+    ray = np.empty((total, 3))
+    ray[:, 0] = np.concatenate([s[0] for s in samples])
+    ray[:, 1] = np.concatenate([s[1] for s in samples])
     ray[:, 2] = 1.0
     ray *= z[:, None]
     pts = ray @ obs.camera2world.rotation.T + np.asarray(obs.camera2world.position)
+    det = np.repeat(np.arange(n, dtype=np.int64), counts)
+    # main cluster per mask
     if cfg.cluster == "grid":
-        keep = _main_cluster_mask(pts, cfg.cluster_cell_m)
-    elif float(z.max() - z.min()) <= cfg.cluster_gap_m:
-        keep = np.ones(z.shape[0], dtype=bool)  # no depth gap can exist
+        keep = np.zeros(total, dtype=bool)
+        bounds = np.concatenate([[0], np.cumsum(counts)])
+        for i in range(n):
+            a, b = int(bounds[i]), int(bounds[i + 1])
+            if b > a:
+                keep[a:b] = _main_cluster_mask(pts[a:b], cfg.cluster_cell_m)
     else:
-        keep = _depth_gap_mask(z, cfg.cluster_gap_m)
+        keep = _depth_gap_keep(z, det, cfg.cluster_gap_m)
     if cfg.min_height_m is not None:
         keep &= pts[:, 2] >= cfg.min_height_m
-    main = pts[keep]
-    cent, _ = _voxel_downsample(main, cfg.voxel_m, np.ones(main.shape[0]))
-    return cent, True
+    pts, det = pts[keep], det[keep]
+    if pts.shape[0] == 0:
+        return out
+    # voxel centroids per mask, one np.unique for all
+    q = np.floor(pts / cfg.voxel_m).astype(np.int64) + _KEY_OFFSET
+    if n >= _MAX_BATCH or q.min() < 0 or q.max() >= (1 << _KEY_BITS):
+        # beyond the packed key's range: one mask at a time
+        for i in range(n):
+            sel = det == i
+            if np.any(sel):
+                cent, _ = _voxel_downsample(pts[sel], cfg.voxel_m, np.ones(int(sel.sum())))
+                out[i] = (cent, True)
+        return out
+    keys = (
+        (det << (3 * _KEY_BITS)) | (q[:, 0] << (2 * _KEY_BITS)) | (q[:, 1] << _KEY_BITS) | q[:, 2]
+    )
+    uniq, inv = np.unique(keys, return_inverse=True)
+    inv = inv.ravel()
+    m = uniq.shape[0]
+    npts = np.bincount(inv, minlength=m).astype(np.float64)
+    cent = np.empty((m, 3))
+    for k in range(3):
+        cent[:, k] = np.bincount(inv, weights=pts[:, k], minlength=m) / npts
+    owner = uniq >> (3 * _KEY_BITS)
+    cuts = np.searchsorted(owner, np.arange(n + 1))
+    for i in range(n):
+        a, b = int(cuts[i]), int(cuts[i + 1])
+        if b > a:
+            out[i] = (cent[a:b], True)
+    return out
+
+
+def _depth_gap_keep(
+    z: NDArray[np.float64], det: NDArray[np.int64], gap_m: float
+) -> NDArray[np.bool_]:
+    """Per mask index ``det``, the most populated run of sorted depths without a gap > ``gap_m``."""
+    order = np.lexsort((z, det))
+    zs, ds = z[order], det[order]
+    brk = (np.diff(zs) > gap_m) | (np.diff(ds) != 0)
+    if not brk.any():
+        return np.ones(z.shape[0], dtype=bool)
+    seg = np.concatenate([[0], np.cumsum(brk)])
+    size = np.bincount(seg)
+    seg_det = ds[np.concatenate([[0], np.flatnonzero(brk) + 1])]
+    # first segment of each mask after sorting by (mask, -size): the largest (ties: nearest)
+    by = np.lexsort((-size, seg_det))
+    first = np.concatenate([[True], seg_det[by][1:] != seg_det[by][:-1]])
+    best = np.zeros(size.shape[0], dtype=bool)
+    best[by[first]] = True
+    keep = np.zeros(z.shape[0], dtype=bool)
+    keep[order] = best[seg]
+    return keep
+
+
+def _instance_points(
+    obs: Observation, mask: NDArray[np.bool_], name: str, cfg: ObjectConfig
+) -> tuple[NDArray[np.float64], bool]:
+    """Main-cluster voxel centroids of one mask; ``(points, had_valid_depth)``."""
+    return _instances_points(obs, [mask], [name], cfg)[0]
 
 
 def instance_points(
@@ -629,8 +719,13 @@ class ObjectLayer:
         raw: list[int | None] = []
         no_depth = few = 0
         touched: set[int] = set()
-        for i, (mask, label, conf) in enumerate(checked):
-            pts, had_depth = _instance_points(observation, mask, f"detections[{i}]", cfg)
+        instances = _instances_points(
+            observation,
+            [c[0] for c in checked],
+            [f"detections[{i}]" for i in range(len(checked))],
+            cfg,
+        )
+        for (mask, label, conf), (pts, had_depth) in zip(checked, instances, strict=True):
             if not had_depth:
                 no_depth += 1
                 raw.append(None)
