@@ -171,8 +171,6 @@ def test_pixels_are_aligned_with_objects() -> None:
 
 def test_renderer_rejects_bad_cameras() -> None:
     r = Renderer(box_house())
-    with pytest.raises(InputError, match="must be level"):
-        r.render(Pose3D.camera_from_base(2.0, 2.0, 0.0, pitch_rad=0.2))
     with pytest.raises(InputError, match="camera height"):
         r.render(Pose3D.camera_from_base(2.0, 2.0, 0.0, height_m=3.5))
     with pytest.raises(InputTypeError, match="must be a Pose3D"):
@@ -224,3 +222,49 @@ def test_coincident_walls_show_the_camera_rooms_face() -> None:
         hue = rgb / rgb.sum(axis=1, keepdims=True)
         tint = np.asarray(_ROOM_TINT[room_type][0], dtype=np.float64)
         assert np.abs(hue - tint / tint.sum()).max() < 0.004
+
+
+@pytest.mark.parametrize("pitch", [0.2, -0.15])
+def test_small_pitch_matches_geometry(pitch: float) -> None:
+    box = obj(7, "Dresser", (3.25, 2.0, 0.5), (0.5, 1.0, 1.0))
+    r = Renderer(box_house(6.0, 4.0, objects=(box,)))
+    pose = Pose3D.camera_from_base(2.0, 2.0, 0.0, pitch_rad=pitch)
+    f = r.render(pose)
+    rot = pose.rotation
+    vv, uu = np.mgrid[0:480, 0:640]
+    rays = np.stack([(uu - CAM.cx) / CAM.fx, (vv - CAM.cy) / CAM.fy, np.ones_like(uu, float)], -1)
+    d = rays @ rot.T  # world directions, optical depth 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_wall = (6.0 - 2.0) / d[..., 0]
+        t_floor = np.where(d[..., 2] < 0, H_CAM / -d[..., 2], np.inf)
+        hit_z = H_CAM + t_wall * d[..., 2]
+        y_wall = 2.0 + t_wall * d[..., 1]
+    wall = (hit_z > 0.05) & (hit_z < 2.6) & (np.abs(y_wall - 2.0) < 1.9) & (f.instance_ids == 0)
+    wall &= (t_wall < t_floor) & (t_wall < 5.0)
+    assert wall.sum() > 1000
+    assert np.allclose(f.depth[wall], t_wall[wall], atol=0.01)
+    with np.errstate(invalid="ignore"):
+        fx_ = 2.0 + t_floor * d[..., 0]
+        fy_ = 2.0 + t_floor * d[..., 1]
+    inside = (fx_ > 0.05) & (fx_ < 5.95) & (fy_ > 0.05) & (fy_ < 3.95)
+    floor = inside & (t_floor < 4.5) & (f.instance_ids == 0) & (t_floor > 0.6)
+    if pitch > 0:
+        assert floor.sum() > 1000
+    assert np.allclose(f.depth[floor], t_floor[floor], atol=0.03)
+    assert (f.instance_ids == 7).sum() > 500
+    assert f.rgb.shape == (480, 640, 3)
+    assert f.instance_ids.dtype == np.int32
+
+
+def test_pitch_limits() -> None:
+    r = Renderer(box_house())
+    with pytest.raises(InputError, match="pitch must be within"):
+        r.render(Pose3D.camera_from_base(2.0, 2.0, 0.0, pitch_rad=0.8))
+    rolled = Pose3D.camera_from_base(2.0, 2.0, 0.0).compose(
+        Pose3D.from_rotation_translation(
+            [[math.cos(0.1), -math.sin(0.1), 0], [math.sin(0.1), math.cos(0.1), 0], [0, 0, 1]],
+            [0, 0, 0],
+        )
+    )
+    with pytest.raises(InputError, match="no roll"):
+        r.render(rolled)

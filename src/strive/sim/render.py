@@ -18,7 +18,9 @@ farther than ``depth_max_m`` (and pixels that see nothing) hold **0.0**. ``insta
 0 for walls, floor, ceiling and empty space, else :attr:`SimObject.instance_id`. RGB is flat
 shading of a per-label colour (walls and floors tinted by room type).
 
-Only cameras with the optical axis level (pitch 0, no roll) are supported; others raise
+Cameras must have no roll. A level camera (pitch 0) is rendered directly (the fast path); a
+pitch of up to 30° either way is rendered level on a larger canvas and rotated into place by
+a homography (nearest pixel), which costs roughly one extra frame. Other poses raise
 :class:`~strive.core.errors.InputError`.
 
 >>> from strive.core import Pose3D
@@ -48,6 +50,7 @@ from strive.sim.house import House, SimObject
 
 __all__ = [
     "LABEL_COLORS",
+    "MAX_PITCH_RAD",
     "SEAT_TYPES",
     "SHELF_TYPES",
     "SOFA_TYPES",
@@ -102,6 +105,9 @@ _ROOM_TINT: dict[str, tuple[tuple[int, int, int], tuple[int, int, int]]] = {
 }
 _DEFAULT_TINT = ((210, 210, 205), (140, 130, 120))
 _CEILING = (235, 235, 230)
+
+#: Largest camera pitch (either way) the renderer accepts.
+MAX_PITCH_RAD = math.radians(30.0)
 _EPS = 1e-6
 
 
@@ -293,9 +299,6 @@ class Renderer:
         self.depth_max_m = check_positive(depth_max_m, "depth_max_m")
         if self.depth_max_m <= self.depth_min_m:
             raise InputError("depth_max_m must exceed depth_min_m")
-        cam = self.intrinsics
-        self._xn = (np.arange(cam.width, dtype=np.float64) - cam.cx) / cam.fx
-        self._yn = (np.arange(cam.height, dtype=np.float64) - cam.cy) / cam.fy
         self._ceiling_m = house.ceiling_height_m
 
         tints = {r.id: _ROOM_TINT.get(r.room_type, _DEFAULT_TINT) for r in house.rooms}
@@ -384,13 +387,17 @@ class Renderer:
         return ((gx, gy), res, np.ascontiguousarray(np.clip(tex, 0, 255).astype(np.uint8)))
 
     def render(self, camera2world: Pose3D) -> RenderedFrame:
-        """Render the view of a level camera.
+        """Render the view of a camera with no roll.
 
         Parameters
         ----------
         camera2world : Pose3D
             Optical-frame camera pose (x right, y down, z forward), e.g. from
-            :meth:`Pose3D.camera_from_base`; the optical axis must be horizontal.
+            :meth:`Pose3D.camera_from_base`. The image x axis must be horizontal (no roll);
+            the pitch may be up to :data:`MAX_PITCH_RAD` either way. A level camera (pitch 0)
+            is rendered directly; a pitched one is rendered level on a larger canvas and
+            rotated into place with the homography ``K R K⁻¹`` (nearest pixel; depth
+            rescaled to the pitched optical axis).
 
         Returns
         -------
@@ -401,13 +408,73 @@ class Renderer:
                 f"camera2world must be a Pose3D; got {type(camera2world).__name__}"
             )
         rot = camera2world.rotation
-        if abs(rot[2, 2]) > 1e-6 or abs(rot[2, 1] + 1.0) > 1e-6:
+        if abs(rot[2, 0]) > 1e-6 or rot[2, 1] > -1e-6:
             raise InputError(
-                "camera2world must be level (pitch 0, no roll): the optical axis has world "
-                f"z component {rot[2, 2]:.3g} and the image down axis {rot[2, 1]:.3g} (want 0, -1)"
+                "camera2world must have no roll and look no more than 90 degrees up or down: "
+                f"the image x axis has world z component {rot[2, 0]:.3g} (want 0)"
             )
+        pitch = math.atan2(-rot[2, 2], -rot[2, 1])  # > 0 looks down
+        if abs(pitch) <= 1e-6:
+            return self._render_level(camera2world, self.intrinsics)
+        if abs(pitch) > MAX_PITCH_RAD:
+            raise InputError(
+                f"camera pitch must be within ±{math.degrees(MAX_PITCH_RAD):.0f} degrees; "
+                f"got {math.degrees(pitch):.1f}"
+            )
+        return self._render_pitched(camera2world, pitch)
+
+    def _render_pitched(self, camera2world: Pose3D, pitch: float) -> RenderedFrame:
+        import cv2
+
         cam = self.intrinsics
+        x, y, h = camera2world.position
+        level = Pose3D.camera_from_base(x, y, camera2world.camera_yaw_rad, height_m=h)
+        rel = level.rotation.T @ camera2world.rotation  # pitched optical -> level optical
+        k = np.array([[cam.fx, 0.0, cam.cx], [0.0, cam.fy, cam.cy], [0.0, 0.0, 1.0]])
+        k_inv = np.linalg.inv(k)
+        w_img, h_img = cam.width, cam.height
+        corners = np.array(
+            [[0, 0, 1], [w_img - 1, 0, 1], [0, h_img - 1, 1], [w_img - 1, h_img - 1, 1]],
+            dtype=np.float64,
+        ).T
+        src = k @ rel @ k_inv @ corners
+        src = src[:2] / src[2]
+        pad_u = int(math.ceil(max(0.0, -src[0].min(), src[0].max() - (w_img - 1)))) + 2
+        pad_v = int(math.ceil(max(0.0, -src[1].min(), src[1].max() - (h_img - 1)))) + 2
+        big = CameraIntrinsics(
+            width=w_img + 2 * pad_u,
+            height=h_img + 2 * pad_v,
+            fx=cam.fx,
+            fy=cam.fy,
+            cx=cam.cx + pad_u,
+            cy=cam.cy + pad_v,
+        )
+        frame = self._render_level(level, big)
+        k_big = np.array([[big.fx, 0.0, big.cx], [0.0, big.fy, big.cy], [0.0, 0.0, 1.0]])
+        hom = k_big @ rel @ k_inv  # output pixel -> canvas pixel
+        flags = cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP
+        size = (w_img, h_img)
+        rgb = cv2.warpPerspective(frame.rgb, hom, size, flags=flags)
+        depth_level = cv2.warpPerspective(frame.depth, hom, size, flags=flags)
+        ids = cv2.warpPerspective(frame.instance_ids.view(np.float32), hom, size, flags=flags).view(
+            np.int32
+        )
+        xn = (np.arange(w_img) - cam.cx) / cam.fx
+        yn = (np.arange(h_img) - cam.cy) / cam.fy
+        rz = rel[2, 0] * xn[None, :] + rel[2, 1] * yn[:, None] + rel[2, 2]
+        depth = (depth_level / rz).astype(np.float32)
+        valid = (depth >= self.depth_min_m) & (depth <= self.depth_max_m) & (depth_level > 0)
+        depth = np.where(valid, depth, np.float32(0.0))
+        return RenderedFrame(
+            rgb=np.ascontiguousarray(rgb, dtype=np.uint8),
+            depth=depth,
+            instance_ids=np.ascontiguousarray(ids, dtype=np.int32),
+        )
+
+    def _render_level(self, camera2world: Pose3D, cam: CameraIntrinsics) -> RenderedFrame:
+        rot = camera2world.rotation
         h_img, w_img = cam.height, cam.width
+        xn_all = (np.arange(w_img, dtype=np.float64) - cam.cx) / cam.fx
         cx, cy, cam_h = camera2world.position
         if not 0.0 < cam_h < self._ceiling_m:
             raise InputError(
@@ -416,10 +483,10 @@ class Renderer:
             )
         fwd = rot[:2, 2]
         right = rot[:2, 0]
-        dirs = fwd[None, :] + self._xn[:, None] * right[None, :]  # (W, 2), depth-parametrised
+        dirs = fwd[None, :] + xn_all[:, None] * right[None, :]  # (W, 2), depth-parametrised
         origin = np.array([cx, cy])
         fy, vc = cam.fy, cam.cy
-        yn = self._yn
+        yn = (np.arange(h_img, dtype=np.float64) - cam.cy) / cam.fy
 
         # Background planes per row.
         with np.errstate(divide="ignore"):
@@ -441,7 +508,7 @@ class Renderer:
             # cross products every (u, k) term is a_k + xn_u * b_k.
             rel = self._w_p0 - origin  # (K, 2)
             e = self._w_e
-            xn = self._xn[:, None]
+            xn = xn_all[:, None]
             z_num = rel[:, 0] * e[:, 1] - rel[:, 1] * e[:, 0]
             denom = (fwd[0] * e[:, 1] - fwd[1] * e[:, 0]) + xn * (
                 right[0] * e[:, 1] - right[1] * e[:, 0]
@@ -484,7 +551,7 @@ class Renderer:
             vc_ = self._b_c - origin
             along = vc_ @ fwd
             across = vc_ @ right
-            t_half = float(np.max(np.abs(self._xn)))
+            t_half = float(np.max(np.abs(xn_all)))
             norm = math.sqrt(1 + t_half * t_half)
             keep = (along >= -self._b_rad) & (
                 (np.abs(across) - along * t_half) / norm <= self._b_rad
@@ -614,7 +681,9 @@ class Renderer:
         horizon = min(h_img, max(0, math.floor(vc) + 1))  # floor pixels lie below this row
         if horizon < h_img:
             low = rgba[horizon:]
-            np.copyto(low, self._floor_image(camera2world, horizon), where=winner[horizon:] == 1)
+            np.copyto(
+                low, self._floor_image(camera2world, cam, horizon), where=winner[horizon:] == 1
+            )
         import cv2
 
         rgb: NDArray[np.uint8] = np.asarray(
@@ -626,12 +695,13 @@ class Renderer:
         depth_out = np.where(valid, depth, np.float32(0.0))
         return RenderedFrame(rgb=rgb, depth=depth_out, instance_ids=ids)
 
-    def _floor_image(self, camera2world: Pose3D, first_row: int) -> NDArray[np.uint32]:
+    def _floor_image(
+        self, camera2world: Pose3D, cam: CameraIntrinsics, first_row: int
+    ) -> NDArray[np.uint32]:
         """Rows ``first_row:`` of the floor texture seen through the camera (a homography
         warp), packed RGBA."""
         import cv2
 
-        cam = self.intrinsics
         (gx, gy), res, texture = self._floor_texture
         rot = camera2world.rotation
         ox, oy, h = camera2world.position
