@@ -160,3 +160,14 @@ def test_random_walks_stay_traversable_and_never_slide(
             assert step <= 0.25 + 1e-9
     assert robot.truth.path_length_m == pytest.approx(path)
     assert robot.truth.steps == len(actions)
+
+
+def test_from_episode() -> None:
+    from strive.sim.episodes import generate_episodes
+    from strive.sim.procedural import generate_house
+
+    house = generate_house(n_rooms=3, rng=np.random.default_rng(2))
+    ep = generate_episodes(house, rng=np.random.default_rng(0))[0]
+    robot = SimRobot.from_episode(house, ep)
+    x, y, yaw = ep.start_xy_yaw
+    assert (robot.truth.x, robot.truth.y, robot.truth.yaw_rad) == pytest.approx((x, y, yaw))

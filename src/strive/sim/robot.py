@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +41,9 @@ from strive.protocols import ACTIONS, Action
 from strive.sim.house import House
 from strive.sim.render import Renderer
 from strive.sim.world import GroundTruthMap, ground_truth_map
+
+if TYPE_CHECKING:
+    from strive.sim.episodes import Episode
 
 __all__ = ["ActuationNoise", "RobotTruth", "SimObservation", "SimRobot"]
 
@@ -172,6 +176,15 @@ class SimRobot:
         self._collisions = 0
         self._steps = 0
         self._stopped = False
+
+    @classmethod
+    def from_episode(cls, house: House, episode: Episode, **kwargs: Any) -> SimRobot:
+        """A robot at ``episode``'s start (habitat frame converted to the world frame).
+
+        ``kwargs`` are passed on (``gt_map``, ``renderer``, ``actuation_noise``, ``rng`` ...).
+        """
+        x, y, yaw = episode.start_xy_yaw
+        return cls(house, start_xy=(x, y), start_yaw_rad=yaw, **kwargs)
 
     # privileged -------------------------------------------------------------------------
     @property
