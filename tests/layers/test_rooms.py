@@ -404,3 +404,14 @@ def test_furniture_filter_merges_a_room_split_by_furniture() -> None:
     assert len(seg.rooms) == 2  # the door between A and B is still a room boundary
     assert seg.adjacency == ((1, 2),)
     assert len(np.unique(seg.labels[:, :69][free[:, :69]])) == 1
+
+
+def test_open_door_leaf_does_not_split_or_merge() -> None:
+    occ, free = two_rooms()
+    # The open door leaf: a 0.05 m x 0.8 m line swung into room B from the door's hinge.
+    occ[46:47, 71:87] = True
+    free &= ~occ
+    seg = segment_occupancy(occ, free, spec_of(occ.shape))
+    assert len(seg.rooms) == 2
+    assert seg.adjacency == ((1, 2),)
+    assert len(np.unique(seg.labels[6:74, 80:134][free[6:74, 80:134]])) == 1
