@@ -103,9 +103,9 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path: Path) -> None:
         "--episodes",
         "4",
         "--policy",
-        "frontier",
+        "strive",
         "--detector",
-        "perfect",
+        "realistic",
         "--seed",
         "2",
         "--max-steps",
@@ -131,7 +131,7 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path: Path) -> None:
     )
     recs = load_records(records)
     keys = [(r["policy"], r["index"]) for r in recs]
-    assert sorted(keys) == [("frontier", i) for i in range(4)]
+    assert sorted(keys) == [("strive", i) for i in range(4)]
     # the same seed without a kill gives the same records
     fresh = tmp_path / "fresh"
     subprocess.run(
