@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 from pydantic import ValidationError
@@ -448,3 +448,31 @@ def test_maximal_variant_places_at_least_as_many_clique_viewpoints() -> None:
 
     assert len(overlapping_maximal_cliques(G)) >= len(iterative_max_cliques(G))
     assert all(isinstance(s, FrontierSegment) for s in segs)
+
+
+@settings(max_examples=40)
+@given(
+    room_maps(),
+    st.tuples(st.integers(0, 35), st.integers(0, 55), st.integers(2, 15), st.integers(2, 15)),
+)
+def test_one_update_places_viewpoints_on_traversable_cells_with_free_edges(
+    case: tuple[NDArray[np.bool_], tuple[float, float]], box: tuple[int, int, int, int]
+) -> None:
+    trav_all, xy = case
+    observed = np.ones(SPEC.shape, dtype=bool)
+    r, c, h, w = box
+    observed[r : r + h, c : c + w] = False
+    trav = trav_all & observed
+    if not trav[tuple(world_to_cell(np.array(xy), SPEC))]:
+        return
+    clusters = frontier_clusters(frontier_mask(trav, observed), SPEC, exclude_xy=xy)
+    layer = ViewpointLayer()
+    layer.add_viewpoint(xy, step=0)
+    up = layer.update(traversable=trav, frontier_clusters=clusters, spec=SPEC, agent_xy=xy, step=1)
+    assert up.controlled_region.contains(Point(xy))
+    cells = world_to_cell(np.array([n.position[:2] for n in layer.nodes]), SPEC)
+    assert trav[cells[:, 0], cells[:, 1]].all()
+    for e in layer.edges:
+        line = line_cells(cells[e.a], cells[e.b])
+        assert trav[line[:, 0], line[:, 1]].all()
+    assert sum(n.frontier_cells for n in layer.nodes) == sum(cl.size for cl in clusters)
