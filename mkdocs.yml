@@ -24,7 +24,12 @@ nav:
   - Conventions (frames, units): conventions.md
   - Command line: cli.md
   - Guides:
+      - The built-in simulator: simulator.md
+      - The 2.5-D map: mapping.md
+      - Viewpoints: viewpoints.md
       - Objects: objects.md
+      - Rooms: rooms.md
+      - Builder and policies: policy.md
       - Prompt: prompt.md
       - VLM clients and offline reasoner: vlm.md
   - API reference:
