@@ -1,4 +1,4 @@
-"""A 2.5-D ray caster: RGB, depth and per-pixel instance ids of a house from a level camera.
+"""A 2.5-D ray caster: RGB, depth and per-pixel instance ids of a house (camera without roll).
 
 Walls are zero-thickness vertical rectangles with holes; objects are unions of oriented boxes
 (tables are a top slab on four legs so the floor shows beneath them; chairs a seat on legs with
