@@ -65,7 +65,7 @@ def _check_reachable(house: object, episodes: list[Episode], gt: object) -> None
     for ep in episodes:
         x, y, _ = ep.start_xy_yaw
         assert gt.is_traversable((x, y))  # type: ignore[attr-defined]
-        oracle = GoalOracle(house, gt, category=ep.object_category)  # type: ignore[arg-type]
+        oracle = GoalOracle.for_episode(house, gt, ep)  # type: ignore[arg-type]
         d = oracle.distance_to_goal_m((x, y))
         assert math.isfinite(d)
         assert d >= 1.0

@@ -203,6 +203,16 @@ class GoalOracle:
         field.flags.writeable = False
         self.distance_field: NDArray[np.float64] = field
 
+    @classmethod
+    def for_episode(cls, house: House, gt_map: GroundTruthMap, episode: Episode) -> GoalOracle:
+        """The oracle of ``episode``'s category and success distance."""
+        return cls(
+            house,
+            gt_map,
+            category=episode.object_category,
+            success_distance_m=episode.success_distance_m,
+        )
+
     @property
     def goal_instance_ids(self) -> tuple[int, ...]:
         """Instance ids of the category's objects."""
