@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 from pydantic import ValidationError
-from shapely.geometry import Point
+from shapely.geometry import Point, box
 
 from strive.core.errors import InputError
 from strive.core.grid import GridSpec
@@ -82,11 +82,7 @@ def test_controlled_region_in_an_open_room_is_a_disc_inside_the_room() -> None:
     trav = np.zeros(SPEC.shape, dtype=bool)
     trav[2:-2, 2:-2] = True
     poly = controlled_region(trav, SPEC, (3.0, 2.0), cover_radius_m=1.0)
-    room = (
-        Point(3.0, 2.0)
-        .buffer(10)
-        .intersection(__import__("shapely").geometry.box(0.2, 0.2, 5.8, 3.8))
-    )
+    room = box(0.2, 0.2, 5.8, 3.8)
     assert room.contains(poly)
     assert poly.area == pytest.approx(math.pi * 1.0**2, rel=0.02)
 
@@ -145,7 +141,7 @@ def test_frontier_segments_accept_clusters() -> None:
     f[30, 5:10] = True
     clusters = frontier_clusters(f, SPEC, min_cells=1)
     segs = frontier_segments(clusters, SPEC, max_segment_length_m=1.0)
-    assert [s.size for s in segs] == [10, 10, 10, 5] or sorted(s.size for s in segs)[0] == 5
+    assert sorted(s.size for s in segs) == [5, 9, 10, 11]  # k-means ties split unevenly
     assert {s.cluster_id for s in segs} == {0, 1}
     assert frontier_segments([], SPEC) == []
 
@@ -424,7 +420,7 @@ def test_layer_bookkeeping_and_errors() -> None:
         layer.mark_visited(9)
     with pytest.raises(InputError, match="viewpoint_id 5 is not a viewpoint"):
         layer.set_true_frontier({0: False, 5: True})
-    assert not layer.node(0).has_true_frontier or layer.node(0).has_true_frontier  # unchanged
+    assert layer.node(0).has_true_frontier  # a rejected call changes nothing
     with pytest.raises(InputError, match="traversable must have shape"):
         layer.update(
             traversable=np.ones((2, 2), dtype=bool),

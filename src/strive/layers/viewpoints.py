@@ -26,11 +26,12 @@ from the map (a coarse cell is traversable only when all its fine cells are); vi
 positions and edges are checked on the map's own grid.
 
 >>> import numpy as np
+>>> from shapely.geometry import Point
 >>> from strive.core.grid import GridSpec
 >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.1, shape=(40, 40))
 >>> trav = np.ones((40, 40), dtype=bool)
 >>> poly = controlled_region(trav, spec, (2.0, 2.0), cover_radius_m=1.0)
->>> round(poly.area, 1), poly.contains(__import__("shapely").Point(2.0, 2.0))
+>>> round(poly.area, 1), poly.contains(Point(2.0, 2.0))
 (3.1, True)
 """
 
