@@ -14,7 +14,8 @@ face whose depth follows the row), and resolves visibility with one z-buffer pas
 (``np.minimum.at`` over packed ``depth | surface`` keys). Full-height solid walls end a column.
 
 Depth is along the optical axis in metres (float32); pixels nearer than ``depth_min_m`` or
-farther than ``depth_max_m`` (and pixels that see nothing) hold **0.0**. ``instance_ids`` is
+farther than ``depth_max_m`` (and pixels that see nothing) hold **0.0**. The floor exists only
+inside the rooms: through a window or the front door the camera sees nothing (depth 0, black). ``instance_ids`` is
 0 for walls, floor, ceiling and empty space, else :attr:`SimObject.instance_id`. RGB is flat
 shading of a per-label colour (walls and floors tinted by room type).
 
@@ -383,7 +384,17 @@ class Renderer:
             np.floor((gx + (xx + 0.5) * res) * 2) + np.floor((gy + (yy + 0.5) * res) * 2)
         ) % 2
         tex[..., :3] *= (0.92 + 0.08 * checker)[..., None]
-        tex[..., 3] = 255
+        # alpha marks floor that exists: inside the rooms (one texel of slack for the walls);
+        # outside the house there is no floor, so a window or the front door shows nothing
+        inside = np.zeros(shape, dtype=bool)
+        for room in self.house.rooms:
+            p = np.asarray(room.polygon)
+            rr, cc = fill((p[:, 1] - gy) / res - 0.5, (p[:, 0] - gx) / res - 0.5, shape=shape)
+            inside[rr, cc] = True
+        from scipy.ndimage import binary_dilation
+
+        inside = binary_dilation(inside, iterations=2)
+        tex[..., 3] = np.where(inside, 255, 0)
         return ((gx, gy), res, np.ascontiguousarray(np.clip(tex, 0, 255).astype(np.uint8)))
 
     def render(self, camera2world: Pose3D) -> RenderedFrame:
@@ -681,9 +692,13 @@ class Renderer:
         horizon = min(h_img, max(0, math.floor(vc) + 1))  # floor pixels lie below this row
         if horizon < h_img:
             low = rgba[horizon:]
-            np.copyto(
-                low, self._floor_image(camera2world, cam, horizon), where=winner[horizon:] == 1
-            )
+            floor_low = winner[horizon:] == 1
+            np.copyto(low, self._floor_image(camera2world, cam, horizon), where=floor_low)
+            outside = floor_low & ((low >> np.uint32(24)) == 0)
+            if outside.any():
+                # no floor outside the house: nothing is seen there
+                low[outside] = np.uint32(0xFF000000)
+                depth[horizon:][outside] = 0.0
         import cv2
 
         rgb: NDArray[np.uint8] = np.asarray(
