@@ -18,6 +18,7 @@ that always exhausts the budget.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import time
 from pathlib import Path
@@ -109,6 +110,17 @@ def _hall_graph(n: int, rng: np.random.Generator) -> Any:
 def _clique_entry(graph: Any, repeat: int) -> dict[str, Any]:
     from strive.layers.cliques import clique_partition
 
+    # the random graph exhausts the budget on purpose: keep its warning off stderr
+    log = logging.getLogger("strive.layers.cliques")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        return _clique_timing(graph, repeat, clique_partition)
+    finally:
+        log.setLevel(level)
+
+
+def _clique_timing(graph: Any, repeat: int, clique_partition: Any) -> dict[str, Any]:
     part = clique_partition(graph)  # warm-up
     times = []
     for _ in range(repeat):
