@@ -789,3 +789,16 @@ def test_batched_instances_equal_one_at_a_time() -> None:
     for node, det in zip(layer.nodes, dets, strict=True):
         alone = instance_points(obs, det)
         np.testing.assert_allclose(np.sort(layer.points(node.id), axis=0), np.sort(alone, axis=0))
+
+
+def test_masks_mostly_beyond_the_depth_range_are_skipped() -> None:
+    obs, ids = _render([BOX], 0.0, 0.0, 0.0)
+    depth = obs.depth.copy()
+    mask = ids == 0
+    rows = np.flatnonzero(mask.any(axis=1))
+    depth[rows[0] : rows[0] + (rows[-1] - rows[0]) * 4 // 5] = 0.0  # 80 % of the box invalid
+    far = Observation(rgb=obs.rgb, depth=depth, camera2world=obs.camera2world, intrinsics=CAM)
+    det = Detection(mask=mask, label="box", confidence=0.9)
+    assert ObjectLayer().integrate(far, [det]).skipped_no_depth == 1
+    lenient = ObjectLayer(ObjectConfig(min_valid_share=0.0)).integrate(far, [det])
+    assert (lenient.skipped_no_depth, lenient.assignments) == (0, (0,))

@@ -105,6 +105,11 @@ class ObjectConfig(FrozenModel):
     max_pixels_per_detection : int
         Masks with more pixels are sampled on a regular pixel grid (every ``s``-th row and
         column, ``s`` the smallest stride that fits); at 0.05 m voxels this loses nothing.
+    min_valid_share : float
+        A detection whose (sampled, eroded) mask has valid depth on fewer than this share of
+        its pixels counts as having no valid depth (``skipped_no_depth``): an object beyond
+        the depth range whose mask bleeds onto a nearer surface would otherwise become a
+        phantom node on that surface.
     min_points : int
         Instances with fewer voxels after clustering are skipped (counted in
         :attr:`ObjectUpdate.skipped_few_points`).
@@ -150,6 +155,7 @@ class ObjectConfig(FrozenModel):
     erode_px: int = Field(default=1, ge=0)
     max_pixels_per_detection: int = Field(default=2000, ge=16)
     min_points: int = Field(default=3, ge=1)
+    min_valid_share: float = Field(default=0.3, ge=0.0, le=1.0)
     remerge: bool = True
     label_guard: bool = True
     min_height_m: float | None = 0.02
@@ -183,7 +189,7 @@ class ObjectUpdate:
         ``(kept, absorbed)`` pairs: node ``absorbed`` was fused into ``kept`` and no longer
         exists (:meth:`ObjectLayer.resolve` maps old ids to their survivor).
     skipped_no_depth : int
-        Detections without any valid depth pixel.
+        Detections without valid depth (none, or less than ``min_valid_share`` of the mask).
     skipped_few_points : int
         Detections whose main cluster had fewer than ``min_points`` voxels.
     assignments : tuple of (int or None)
@@ -377,6 +383,10 @@ def _mask_samples(
     # NaN compares False and inf exceeds the maximum, so two comparisons validate depth.
     ok = sub_s & (dep >= cfg.depth_min_m) & (dep <= cfg.depth_max_m)
     vv, uu = np.nonzero(ok)
+    if vv.size < cfg.min_valid_share * np.count_nonzero(sub_s):
+        # Mostly beyond the depth range: the valid pixels are likely bleed onto something
+        # nearer, so the geometry would be wrong; treat as "no valid depth".
+        vv = uu = np.empty(0, dtype=np.int64)
     cam = obs.intrinsics
     x = (uu * (stride / cam.fx) + (c0 - cam.cx) / cam.fx).astype(np.float64, copy=False)
     y = (vv * (stride / cam.fy) + (r0 - cam.cy) / cam.fy).astype(np.float64, copy=False)
