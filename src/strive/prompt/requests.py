@@ -90,7 +90,12 @@ def early_stop_request(
     """Ask whether to keep exploring the inner frontiers of ``room_id`` (purpose ``"early_stop"``)."""
     room_id = check_int(room_id, "room_id")
     graph.room(room_id)
-    frontier_vps = [v for v in graph.viewpoints_of_room(room_id) if graph.viewpoint(v).has_frontier]
+    # inner frontiers: frontier cells that do not lie on a room boundary
+    frontier_vps = [
+        v
+        for v in graph.viewpoints_of_room(room_id)
+        if graph.viewpoint(v).has_frontier and not graph.viewpoint(v).has_true_frontier
+    ]
     question = EARLY_STOP_QUESTION.format(room=room_id, viewpoints=dumps(frontier_vps))
     user = user_message(graph, context, room_distances=room_distances, extra_lines=[question])
     schema = _schema({"type": "boolean"}, "continue_exploring")
