@@ -29,7 +29,8 @@ def test_demo_on_a_procedural_house_writes_the_three_files(tmp_path: Path) -> No
     prompts = [json.loads(x) for x in (out / "prompts.jsonl").read_text().splitlines()]
     assert len(prompts) == len(doc["decisions"])
     for p in prompts:
-        assert p["requests"] and p["responses"]
+        assert p["requests"]
+        assert p["responses"]
         assert p["purpose"] in {"next_room", "early_stop", "verify", "reverify", "viewpoint"}
     png = (out / "map.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"

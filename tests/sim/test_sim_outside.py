@@ -12,14 +12,21 @@ from strive.sim.render import Renderer
 
 
 def _one_room_with_front_door() -> House:
-    room = HouseRoom(id=0, room_type="LivingRoom", polygon=((0.0, 0.0), (0.0, 4.0), (4.0, 4.0), (4.0, 0.0)))
+    room = HouseRoom(
+        id=0, room_type="LivingRoom", polygon=((0.0, 0.0), (0.0, 4.0), (4.0, 4.0), (4.0, 0.0))
+    )
     walls = (
         Wall(start_xy=(0.0, 0.0), end_xy=(4.0, 0.0), height_m=2.7, room_id=0),
         Wall(start_xy=(0.0, 4.0), end_xy=(4.0, 4.0), height_m=2.7, room_id=0),
         Wall(start_xy=(0.0, 0.0), end_xy=(0.0, 4.0), height_m=2.7, room_id=0),
         # the +x wall has a 1.2 m wide door from y = 1.4 to 2.6
-        Wall(start_xy=(4.0, 0.0), end_xy=(4.0, 4.0), height_m=2.7, room_id=0,
-             holes=(WallHole(start_m=1.4, end_m=2.6, bottom_m=0.0, top_m=2.1, kind="door"),)),
+        Wall(
+            start_xy=(4.0, 0.0),
+            end_xy=(4.0, 4.0),
+            height_m=2.7,
+            room_id=0,
+            holes=(WallHole(start_m=1.4, end_m=2.6, bottom_m=0.0, top_m=2.1, kind="door"),),
+        ),
     )
     return House(house_id="front-door", rooms=(room,), walls=walls, objects=())
 
