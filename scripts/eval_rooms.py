@@ -5,9 +5,9 @@ Usage::
     .venv/bin/python scripts/eval_rooms.py [--limit N] [--json OUT.json] [--figures docs/images]
 
 Prints the Markdown table of docs/rooms.md (Bormann recall / precision, matched-IoU F1; means
-over houses) for bare and furnished maps, with the default parameters and with the furniture
-filter (``RoomParams(furniture_min_width_m=0.25)``), and the paper's plain method
-(``merge_ratio=0``) for reference. See strive.bench.rooms_eval for the protocol.
+over houses) for bare and furnished maps: the paper's plain method (no merges), with the
+open-border merge only, and the default (open-border merge and furniture filter). See
+strive.bench.rooms_eval for the protocol.
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ from strive.bench.rooms_eval import (
 from strive.layers.rooms import RoomParams, segment_occupancy
 
 CONFIGS: dict[str, RoomParams] = {
-    "paper (no merge)": RoomParams(merge_ratio=0.0),
-    "default": RoomParams(),
-    "furniture filter": RoomParams(furniture_min_width_m=0.25),
+    "paper (no merges)": RoomParams(merge_ratio=0.0, furniture_min_width_m=0.0),
+    "open-border merge only": RoomParams(furniture_min_width_m=0.0),
+    "default (+ furniture filter)": RoomParams(),
 }
 
 
@@ -50,7 +50,7 @@ def figures(out_dir: Path) -> list[Path]:
     written = []
     for name, furn, params in (
         ("bare", False, RoomParams()),
-        ("furnished", True, RoomParams(furniture_min_width_m=0.25)),
+        ("furnished", True, RoomParams()),
     ):
         r = rasterize_house(house, assets, furniture=furn)
         seg = segment_occupancy(r.occupied, r.free, r.spec, params=params)
@@ -94,9 +94,14 @@ def main(argv: list[str] | None = None) -> int:
     for row in sorted(rows, key=lambda s: s.split("|")[1]):
         print(row)
     print()
-    print("Per file (default parameters, bare maps):")
-    for name, v in results["default / bare"]["per_file"].items():
-        print(f"- {name}: recall {100 * v['recall']:.1f} %, precision {100 * v['precision']:.1f} %")
+    print("Per file (default parameters; bare, then furnished):")
+    for kind in ("bare", "furnished"):
+        per_file = results[f"default (+ furniture filter) / {kind}"]["per_file"]
+        for name, v in per_file.items():
+            print(
+                f"- {kind} {name}: recall {100 * v['recall']:.1f} %, "
+                f"precision {100 * v['precision']:.1f} %"
+            )
     if args.json:
         args.json.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
     if args.figures:

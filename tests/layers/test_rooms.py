@@ -397,9 +397,9 @@ def test_furniture_filter_merges_a_room_split_by_furniture() -> None:
     occ[60:74, 40:69] = True
     free &= ~occ
     spec = spec_of(occ.shape)
-    plain = segment_occupancy(occ, free, spec)
+    plain = segment_occupancy(occ, free, spec, params=RoomParams(furniture_min_width_m=0))
     assert len(plain.rooms) == 3
-    seg = segment_occupancy(occ, free, spec, params=RoomParams(furniture_min_width_m=0.25))
+    seg = segment_occupancy(occ, free, spec)
     check_contract(seg, spec)
     assert len(seg.rooms) == 2  # the door between A and B is still a room boundary
     assert seg.adjacency == ((1, 2),)
@@ -415,3 +415,19 @@ def test_open_door_leaf_does_not_split_or_merge() -> None:
     assert len(seg.rooms) == 2
     assert seg.adjacency == ((1, 2),)
     assert len(np.unique(seg.labels[6:74, 80:134][free[6:74, 80:134]])) == 1
+
+
+def test_thick_interior_wall_is_a_wall_not_furniture() -> None:
+    # Two rooms behind a 0.4 m masonry wall with a 0.9 m door; the outside is unknown.
+    free = np.zeros((80, 150), dtype=bool)
+    free[6:74, 6:68] = True
+    free[6:74, 76:144] = True
+    free[30:48, 68:76] = True
+    occ = np.zeros_like(free)
+    occ[4:76, 4:146] = True
+    occ &= ~free
+    spec = spec_of(free.shape)
+    assert len(segment_occupancy(occ, free, spec).rooms) == 2
+    # A furniture filter thinner than the wall takes the wall for furniture (documented).
+    thin_filter = RoomParams(furniture_min_width_m=0.25)
+    assert len(segment_occupancy(occ, free, spec, params=thin_filter).rooms) == 1

@@ -26,15 +26,15 @@ markers, so the boundaries between rooms fall on the narrowest part of the free 
 >>> import numpy as np
 >>> from strive.core.grid import GridSpec
 >>> free = np.zeros((60, 100), dtype=bool)
->>> free[5:55, 5:45] = True; free[5:55, 55:95] = True   # two 2.0 m x 2.5 m rooms
->>> free[28:34, 45:55] = True                          # a 0.3 m doorway corridor
->>> occupied = ~free
+>>> free[5:55, 5:48] = True; free[5:55, 50:95] = True   # two rooms, a 0.1 m wall between
+>>> free[25:43, 48:50] = True                          # a 0.9 m door
+>>> occupied = np.zeros_like(free); occupied[3:57, 3:97] = True; occupied &= ~free
 >>> spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(60, 100))
 >>> seg = segment_occupancy(occupied, free, spec)
 >>> len(seg.rooms), seg.adjacency
 (2, ((1, 2),))
 >>> [round(r.area_m2, 2) for r in seg.rooms]
-[5.08, 5.08]
+[5.38, 5.72]
 """
 
 from __future__ import annotations
@@ -116,12 +116,13 @@ class RoomParams(FrozenModel):
         diameter of the largest disc inscribed in the smaller one (not a doorway-like
         constriction); 0 disables the merge (the paper's plain method).
     furniture_min_width_m : float
-        Occupancy input only; 0 (default) disables. When > 0, occupied blobs at least this
-        thick in every direction are taken as furniture (walls are thin), and neighbouring
-        segments are merged unless their shared border is a gap in a wall line: walking on
-        from both ends along the border stays on occupied cells for ``door_wall_run_m`` and
-        touches a thin wall. Use it for furnished robot maps (0.25 is a good value); on bare
-        maps it costs some precision (docs/rooms.md).
+        Occupancy input only (0 disables). Occupied blobs at least this thick in every
+        direction are taken as furniture (walls are thin), and neighbouring segments are merged
+        unless their shared border is a gap in a wall line: walking on from both ends along the
+        border stays on occupied cells for ``door_wall_run_m`` and touches a thin wall. It must
+        exceed the thickness of the map's walls (walls thicker than this count as furniture).
+        Robot maps are furnished; on unfurnished maps disabling it gains about 3 points of
+        precision and loses 2 of recall (docs/rooms.md).
     wall_bridge_m : float
         Longest wall stretch hidden behind furniture that the furniture filter restores.
     door_wall_run_m : float
@@ -142,7 +143,7 @@ class RoomParams(FrozenModel):
     min_room_area_m2: float = Field(default=0.5, ge=0.0)
     merge_ratio: float = Field(default=0.9, ge=0.0)
     seed_resolution_m: float = Field(default=0.1, gt=0.0)
-    furniture_min_width_m: float = Field(default=0.0, ge=0.0)
+    furniture_min_width_m: float = Field(default=0.45, ge=0.0)
     wall_bridge_m: float = Field(default=3.0, gt=0.0)
     door_wall_run_m: float = Field(default=0.2, gt=0.0)
     viewpoint_radius_m: float = Field(default=0.5, ge=0.0)
@@ -629,32 +630,34 @@ def _door_like(
 ) -> bool:
     """Whether a contact piece (cells, (N, 2) row/col) is a gap in a wall line.
 
-    Walking on from both ends of the piece along its main axis must stay on blocked cells for
-    ``run`` cells (the wall continues in line with the gap), and one of the two runs must touch a
-    thin wall (not furniture only).
+    Walking on from one end of the piece along its main axis must stay on thin wall for ``run``
+    cells (the wall continues in line with the gap; one cell of lateral tolerance), and the other
+    end must be blocked right away (the other jamb: wall, a corner or furniture). A border from
+    furniture to a wall it meets at an angle has no in-line wall at either end.
     """
     c = cells.astype(np.float64)
     mean = c.mean(axis=0)
     cov = np.cov((c - mean).T) if len(c) > 1 else np.eye(2)
     _, vecs = np.linalg.eigh(cov)
     u = vecs[:, -1]
+    nrm = np.array([-u[1], u[0]])
     t = (c - mean) @ u
     h, w = blocked.shape
-    any_thin = False
-    for end, sign in ((t.min(), -1.0), (t.max(), 1.0)):
-        steps = end + sign * np.arange(1, run + 1, dtype=np.float64)
-        q = np.rint(mean[None, :] + steps[:, None] * u[None, :]).astype(np.int64)
-        if (
-            (q[:, 0] < 0).any()
-            or (q[:, 0] >= h).any()
-            or (q[:, 1] < 0).any()
-            or (q[:, 1] >= w).any()
-        ):
-            return False
-        if not blocked[q[:, 0], q[:, 1]].all():
-            return False
-        any_thin = any_thin or bool(thin[q[:, 0], q[:, 1]].any())
-    return any_thin
+
+    def hits(mask: NDArray[np.bool_], end: float, sign: float, n: int) -> NDArray[np.bool_]:
+        steps = end + sign * np.arange(1, n + 1, dtype=np.float64)
+        base = mean[None, :] + steps[:, None] * u[None, :]
+        out = np.zeros(n, dtype=bool)
+        for lat in (-1.0, -0.5, 0.0, 0.5, 1.0):
+            q = np.floor(base + lat * nrm[None, :] + 0.5).astype(np.int64)
+            ok = (q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)
+            out[ok] |= mask[q[ok, 0], q[ok, 1]]
+        return out
+
+    ends = ((float(t.min()), -1.0), (float(t.max()), 1.0))
+    wall = [bool(hits(thin, e, sg, run).all()) for e, sg in ends]
+    jamb = [bool(hits(blocked, e, sg, 2).any()) for e, sg in ends]
+    return (wall[0] and jamb[1]) or (wall[1] and jamb[0])
 
 
 def _merge_furniture(
@@ -677,8 +680,7 @@ def _merge_furniture(
     if n < 2:
         return labels
     k3 = np.ones((3, 3), np.uint8)
-    blocked = cv2.dilate((~space).view(np.uint8), k3).astype(bool)
-    thin_d = cv2.dilate(thin.view(np.uint8), k3).astype(bool)
+    blocked = ~space
     run = max(int(round(run_m / spec.resolution_m)), 2)
     contact: dict[tuple[int, int], list[NDArray[np.int64]]] = {}
     for u, v, dr, dc in (
@@ -716,7 +718,7 @@ def _merge_furniture(
             piece = pts[ids == i]
             if len(piece) < 4:
                 continue
-            if _door_like(piece, blocked, thin_d, run):
+            if _door_like(piece, blocked, thin, run):
                 door += len(piece)
             else:
                 other += len(piece)
