@@ -78,7 +78,8 @@ class ObjectConfig(FrozenModel):
     max_points_per_object : int
         Cap on the points a node keeps. When a merge exceeds it the node's cloud is
         re-voxelised at 2×, 4×, … ``voxel_m`` until it fits, so memory per node is bounded
-        over arbitrarily long episodes (2000 points × 24 bytes ≈ 48 kB per node).
+        over arbitrarily long episodes (2000 points × 40 bytes — position and two support
+        counts — ≈ 80 kB per node).
     merge_radius_m : float
         A point "overlaps" a node when a node point lies within this distance.
     merge_overlap : float
