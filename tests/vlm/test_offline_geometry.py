@@ -37,3 +37,59 @@ def test_a_plant_on_the_floor_passes() -> None:
 
 def test_a_wall_mounted_tv_passes() -> None:
     assert _ask("tv_monitor", (2.0, 1.0, 1.4), (1.1, 0.05, 0.65))
+
+
+def _bathroom_graph():  # type: ignore[no-untyped-def]
+    from strive.core import (
+        ObjectNode,
+        ObjectViewpointEdge,
+        RoomNode,
+        RoomViewpointEdge,
+        SceneGraph,
+        ViewpointNode,
+    )
+
+    objs = tuple(
+        ObjectNode(id=i, label=lab, confidence=0.9, position=(1.0 + i * 0.3, 1.0, 0.5))
+        for i, lab in enumerate(["sink", "toilet paper", "towel holder", "shower curtain"])
+    )
+    vps = (
+        ViewpointNode(id=0, position=(1.0, 1.0, 0.0), visited=True),
+        ViewpointNode(id=1, position=(2.0, 1.5, 0.0), has_frontier=True),
+    )
+    return SceneGraph(
+        objects=objs,
+        viewpoints=vps,
+        rooms=(
+            RoomNode(
+                id=0, polygon=((0, 0), (3, 0), (3, 3), (0, 3)), area_m2=9.0, centroid=(1.5, 1.5)
+            ),
+        ),
+        object_viewpoint_edges=tuple(
+            ObjectViewpointEdge(object_id=o.id, viewpoint_id=0) for o in objs
+        ),
+        room_viewpoint_edges=(
+            RoomViewpointEdge(room_id=0, viewpoint_id=0),
+            RoomViewpointEdge(room_id=0, viewpoint_id=1),
+        ),
+    )
+
+
+def _keep_exploring(target: str) -> bool:
+    from strive.prompt import early_stop_request
+
+    g = _bathroom_graph()
+    ctx = PromptContext(
+        target=target, position=(1.0, 1.0, 0.0), current_viewpoint_id=0, current_room_id=0
+    )
+    reply = OfflineReasoner().complete(
+        early_stop_request(g, ctx, room_id=0, room_distances={0: 0.0})
+    )
+    assert reply.parsed is not None
+    return bool(reply.parsed["continue_exploring"])
+
+
+def test_early_stop_weighs_what_the_explored_part_did_not_show() -> None:
+    # a bathroom may still hide a toilet behind its occlusions; it is no place for a bed
+    assert _keep_exploring("toilet")
+    assert not _keep_exploring("bed")

@@ -14,9 +14,13 @@ Rules (all documented in docs/vlm.md):
   there; ``score = p / (distance + room_cost_m)`` (probability of success per metre, with
   ``room_cost_m`` the cost of exploring a room once there); the best score wins, ties by
   distance, then id. Rooms without a distance score 0.
-* **early stop**: keep exploring the room iff it still has viewpoints with frontiers and
-  ``P(target | labels in the room) >= continue_threshold``.
-* **verification**: reject unless the label names the target; else accept iff the noisy-or of
+* **early stop**: keep exploring the room iff it still has viewpoints with frontiers and the
+  target, not seen in the explored part, still hides behind the occlusions with probability
+  ``p h / (p h + 1 - p) >= continue_threshold`` (``p = P(target | labels in the room)``,
+  ``h = inner_hidden_share``).
+* **verification**: reject unless the label names the target; reject a flat detection hanging
+  on a wall (thinner than 0.1 m, bottom above 0.6 m) unless the target can be such a thing
+  (a TV, a picture ...); else accept iff the noisy-or of
   the detector confidence (0.5 when not sent) and ``P(target | room labels)`` reaches
   ``accept_threshold``.
 * **viewpoint**: ``score = p / (distance + 1 m)`` with ``p`` from the labels seen from the
@@ -202,9 +206,13 @@ class OfflineReasoner:
     room_cost_m : float, optional
         Cost of exploring a room once reached, metres (next-room score denominator).
     continue_threshold : float, optional
-        Early stop: keep exploring when ``P(target | room labels)`` reaches this.
+        Early stop: keep exploring the inner frontiers when the probability that the target
+        hides behind them reaches this: ``p h / (p h + 1 - p)`` with ``p = P(target | room
+        labels)`` and ``h = inner_hidden_share``.
     accept_threshold : float, optional
         Verification: accept when the noisy-or of confidence and context reaches this.
+    inner_hidden_share : float, optional
+        Share of a room that its inner frontiers (occlusions behind furniture) can hide.
     """
 
     model = "strive-offline"
@@ -217,12 +225,14 @@ class OfflineReasoner:
         room_cost_m: float = 3.0,
         continue_threshold: float = 0.5,
         accept_threshold: float = 0.6,
+        inner_hidden_share: float = 0.2,
     ) -> None:
         self.stats = CooccurrenceStats.load(statistics)
         self.rng = rng
         self.room_cost_m = check_positive(room_cost_m, "room_cost_m", allow_zero=True)
         self.continue_threshold = check_in_range(continue_threshold, "continue_threshold", 0, 1)
         self.accept_threshold = check_in_range(accept_threshold, "accept_threshold", 0, 1)
+        self.inner_hidden_share = check_in_range(inner_hidden_share, "inner_hidden_share", 0, 1)
         self._kinds = {system_prompt(n): n for n in TEMPLATE_NAMES}
 
     # dispatch ---------------------------------------------------------------------------
@@ -336,10 +346,15 @@ class OfflineReasoner:
         p = self.stats.target_probability(target, labels)
         vps = scene.rooms.get(rid, {}).get("viewpoints", [])
         frontier = any(scene.viewpoints.get(int(v), {}).get("has_frontier") for v in vps)
-        keep = frontier and p >= self.continue_threshold
+        # The target has not been seen in the explored part of the room: it is still there
+        # only if it hides behind the occlusions, a small share h of the room.
+        h = self.inner_hidden_share
+        posterior = p * h / (p * h + (1.0 - p)) if p < 1.0 else 1.0
+        keep = frontier and posterior >= self.continue_threshold
         seen = ", ".join(sorted(set(labels))[:8]) or "nothing"
         return {
-            "steps": f"Room {rid} shows {seen}; P({target} in the room)={p:.2f}; "
+            "steps": f"Room {rid} shows {seen}; P({target} in the room)={p:.2f}; not seen so "
+            f"far, so P(hidden behind the inner frontiers)={posterior:.2f}; "
             f"inner frontiers left: {'yes' if frontier else 'no'}.",
             "continue_exploring": keep,
             "reason": (
