@@ -11,7 +11,9 @@ Scores per detector profile:
 
 * ``nodes_per_instance`` — nodes of real instances / instances that got a node
   (1.0 = no duplicates); ``duplication`` = that minus 1;
-* ``missed`` — share of detectable instances (any frame had a detection of it) without a node;
+* ``missed`` — share of detectable instances (some frame had a detection of it with valid
+  depth on at least ``min_valid_share`` of the mask) without a node; instances detected only
+  beyond the depth range are counted apart (``instances_out_of_range``);
 * ``centre_error_m`` — median and p90 distance between a node's position and its instance's
   box centre (3-D), and the same in the floor plane;
 * ``false_nodes`` — nodes whose pixels came mostly from no instance (background).
@@ -100,7 +102,9 @@ def evaluate_house(
     vocabulary = list(getattr(detector, "vocabulary", sorted({o.label for o in house.objects})))
     layer = ObjectLayer(config)
     node_px: dict[int, dict[int, int]] = defaultdict(lambda: defaultdict(int))
-    detected: set[int] = set()
+    detected: set[int] = set()  # detected with enough valid depth to be localised
+    seen_far: set[int] = set()  # detected, but only beyond the depth range
+    cfg = layer.config
     step = 0
     t_integrate = 0.0
     positions = walk_positions(house, gt, per_room=per_room)
@@ -120,8 +124,13 @@ def evaluate_house(
                 ids = obs.instance_ids[det.mask]
                 vals, counts = np.unique(ids, return_counts=True)
                 inst = int(vals[int(np.argmax(counts))])
+                d = obs.depth[det.mask]
+                valid = np.count_nonzero((d >= cfg.depth_min_m) & (d <= cfg.depth_max_m))
                 if inst > 0:
-                    detected.add(inst)
+                    if valid >= cfg.min_valid_share * d.size:
+                        detected.add(inst)
+                    else:
+                        seen_far.add(inst)
                 if node is not None:
                     node_px[node][inst] += int(counts.max())
             step += 1
@@ -146,6 +155,7 @@ def evaluate_house(
         "frames": step,
         "positions": len(positions),
         "instances_detectable": len(detected),
+        "instances_out_of_range": len(seen_far - detected),
         "instances_found": len(found),
         "missed": len(detected - found),
         "nodes": len(layer),
@@ -161,6 +171,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Pool the per-house rows of one detector profile."""
     found = sum(r["instances_found"] for r in rows)
     detectable = sum(r["instances_detectable"] for r in rows)
+    out_of_range = sum(r["instances_out_of_range"] for r in rows)
     real = sum(r["real_nodes"] for r in rows)
     e3 = np.asarray([e for r in rows for e in r["centre_error_m"]])
     e2 = np.asarray([e for r in rows for e in r["centre_error_xy_m"]])
@@ -169,6 +180,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "houses": len(rows),
         "frames": sum(r["frames"] for r in rows),
         "instances_detectable": detectable,
+        "instances_out_of_range": out_of_range,
         "instances_found": found,
         "nodes": sum(r["nodes"] for r in rows),
         "nodes_per_instance": real / found if found else float("nan"),
