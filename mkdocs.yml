@@ -44,6 +44,8 @@ nav:
       - strive.policy: api/policy.md
       - strive.sim: api/sim.md
       - strive.eval: api/eval.md
+      - strive.io: api/io.md
+      - strive.viz: api/viz.md
       - strive.cli: api/cli.md
 
 markdown_extensions:

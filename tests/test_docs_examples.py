@@ -157,6 +157,8 @@ DOCUMENTED_PACKAGES = (
     "policy",
     "sim",
     "eval",
+    "io",
+    "viz",
     "cli",
 )
 
