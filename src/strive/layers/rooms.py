@@ -644,14 +644,16 @@ def _door_like(
     t = (c - mean) @ u
     h, w = blocked.shape
 
+    lat = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])[:, None, None] * nrm[None, None, :]
+
     def hits(mask: NDArray[np.bool_], end: float, sign: float, n: int) -> NDArray[np.bool_]:
         steps = end + sign * np.arange(1, n + 1, dtype=np.float64)
         base = mean[None, :] + steps[:, None] * u[None, :]
-        out = np.zeros(n, dtype=bool)
-        for lat in (-1.0, -0.5, 0.0, 0.5, 1.0):
-            q = np.floor(base + lat * nrm[None, :] + 0.5).astype(np.int64)
-            ok = (q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)
-            out[ok] |= mask[q[ok, 0], q[ok, 1]]
+        q = np.floor(base[None, :, :] + lat + 0.5).astype(np.int64)  # (5, n, 2)
+        ok = (q[..., 0] >= 0) & (q[..., 0] < h) & (q[..., 1] >= 0) & (q[..., 1] < w)
+        val = np.zeros(ok.shape, dtype=bool)
+        val[ok] = mask[q[..., 0][ok], q[..., 1][ok]]
+        out: NDArray[np.bool_] = np.any(val, axis=0)
         return out
 
     ends = ((float(t.min()), -1.0), (float(t.max()), 1.0))
@@ -682,21 +684,28 @@ def _merge_furniture(
     k3 = np.ones((3, 3), np.uint8)
     blocked = ~space
     run = max(int(round(run_m / spec.resolution_m)), 2)
-    contact: dict[tuple[int, int], list[NDArray[np.int64]]] = {}
+    keys_l: list[NDArray[np.int64]] = []
+    pts_l: list[NDArray[np.int64]] = []
     for u, v, dr, dc in (
         (labels[:, :-1], labels[:, 1:], 0, 1),
         (labels[:-1, :], labels[1:, :], 1, 0),
     ):
         m = (u != v) & (u > 0) & (v > 0)
         rr, cc = np.nonzero(m)
-        a, b = u[m], v[m]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        for x, y in set(zip(lo.tolist(), hi.tolist(), strict=True)):
-            sel = (lo == x) & (hi == y)
-            pts = np.concatenate(
-                [np.stack([rr[sel], cc[sel]], 1), np.stack([rr[sel] + dr, cc[sel] + dc], 1)]
-            )
-            contact.setdefault((x, y), []).append(pts)
+        a, b = u[m].astype(np.int64), v[m].astype(np.int64)
+        key = np.minimum(a, b) * (n + 1) + np.maximum(a, b)
+        keys_l += [key, key]
+        pts_l += [np.stack([rr, cc], 1), np.stack([rr + dr, cc + dc], 1)]
+    contact: dict[tuple[int, int], list[NDArray[np.int64]]] = {}
+    if keys_l:
+        keys = np.concatenate(keys_l)
+        pts_all = np.concatenate(pts_l)
+        order = np.argsort(keys, kind="stable")
+        keys, pts_all = keys[order], pts_all[order]
+        uniq, first = np.unique(keys, return_index=True)
+        bounds = [*first.tolist(), len(keys)]
+        for j, code in enumerate(uniq.tolist()):
+            contact[(code // (n + 1), code % (n + 1))] = [pts_all[bounds[j] : bounds[j + 1]]]
     parent = list(range(n + 1))
 
     def find(i: int) -> int:
