@@ -502,3 +502,17 @@ def test_atomic_write_survives_sigkill_mid_write(tmp_path: Path, existing: bool)
     # the abandoned temp file is a hidden sibling that load never reads
     leftovers = [p.name for p in tmp_path.iterdir() if p.name != "graph.json"]
     assert all(n.startswith(".graph.json.") and n.endswith(".tmp") for n in leftovers)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permissions")
+@pytest.mark.xfail(
+    strict=True,
+    reason="known bug: atomic_write_text keeps mkstemp's 0600 mode, so saved files are not "
+    "readable by the group/others the umask allows (a plain open() gives 0644 under umask 022)",
+)
+def test_atomic_write_gives_the_mode_a_plain_write_would(tmp_path: Path) -> None:
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    atomic = tmp_path / "atomic.txt"
+    atomic_write_text(atomic, "x")
+    assert (atomic.stat().st_mode & 0o777) == (plain.stat().st_mode & 0o777)
