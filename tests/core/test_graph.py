@@ -516,3 +516,14 @@ def test_atomic_write_gives_the_mode_a_plain_write_would(tmp_path: Path) -> None
     atomic = tmp_path / "atomic.txt"
     atomic_write_text(atomic, "x")
     assert (atomic.stat().st_mode & 0o777) == (plain.stat().st_mode & 0o777)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known bug: from_dict compares the version with !=, so true and 1.0 (== 1 in "
+    "Python) pass as version 1",
+)
+@pytest.mark.parametrize("version", [True, 1.0])
+def test_load_rejects_versions_that_only_compare_equal(version: object) -> None:
+    with pytest.raises(FileFormatError, match="unsupported scene graph version"):
+        SceneGraph.from_dict({**_valid(), "version": version})
