@@ -22,6 +22,10 @@ Reading of "new small component" used here (documented because the paper leaves 
 
 The watershed then runs on the negated distance transform inside the free space with the seeds as
 markers, so the boundaries between rooms fall on the narrowest part of the free space (doorways).
+Two clean-ups follow (not in the paper, see :class:`RoomParams`): neighbours whose shared border is
+as wide as the smaller one (L-shaped rooms, hall arms) are merged, and on occupancy maps, where
+furniture is occupied like walls, neighbours whose border is not a gap in a wall line are merged
+(the furniture filter). docs/rooms.md has the evaluation on the shared ProcTHOR houses.
 
 >>> import numpy as np
 >>> from strive.core.grid import GridSpec
@@ -366,7 +370,7 @@ def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
     small = np.flatnonzero((counts[1:] > 0) & (counts[1:] < min_px)) + 1
     if small.size == 0:
         return labels
-    pairs = _touching_pairs(labels, counted=True)
+    pairs = _touching_pairs(labels)
     target = np.arange(n + 1)
     order = small[np.argsort(counts[small])]
     for s in order:
@@ -448,7 +452,7 @@ def _merge_open(
 
 
 def _touching_pairs(
-    labels: NDArray[np.int32], *, counted: bool = False
+    labels: NDArray[np.int32],
 ) -> dict[tuple[int, int], int]:
     """Label pairs 8-adjacent in ``labels`` (both > 0) with the number of touching cell pairs."""
     out: dict[tuple[int, int], int] = {}
