@@ -13,7 +13,6 @@ from strive.sim.robot import SimRobot
 from strive.sim.world import ground_truth_map, nearest_traversable_cell
 
 
-@pytest.mark.slow
 def test_rooms_on_the_incremental_map_keep_their_ids() -> None:
     house = generate_house(n_rooms=4, rng=np.random.default_rng(1))
     gt = ground_truth_map(house)
