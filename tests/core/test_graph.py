@@ -505,11 +505,6 @@ def test_atomic_write_survives_sigkill_mid_write(tmp_path: Path, existing: bool)
 
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX permissions")
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug: atomic_write_text keeps mkstemp's 0600 mode, so saved files are not "
-    "readable by the group/others the umask allows (a plain open() gives 0644 under umask 022)",
-)
 def test_atomic_write_gives_the_mode_a_plain_write_would(tmp_path: Path) -> None:
     plain = tmp_path / "plain.txt"
     plain.write_text("x")
@@ -518,11 +513,6 @@ def test_atomic_write_gives_the_mode_a_plain_write_would(tmp_path: Path) -> None
     assert (atomic.stat().st_mode & 0o777) == (plain.stat().st_mode & 0o777)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug: from_dict compares the version with !=, so true and 1.0 (== 1 in "
-    "Python) pass as version 1",
-)
 @pytest.mark.parametrize("version", [True, 1.0])
 def test_load_rejects_versions_that_only_compare_equal(version: object) -> None:
     with pytest.raises(FileFormatError, match="unsupported scene graph version"):

@@ -62,12 +62,6 @@ def test_line_of_sight_matches_brute_force(free: NDArray[np.bool_], data: st.Dat
         assert lines_of_sight(free, [a], [b]).tolist() == [want]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug: lines_of_sight samples every segment of a length-sorted chunk as densely "
-    "as the chunk's longest one, so a segment that passes exactly through cell corners can "
-    "change its answer with the other segments in the batch",
-)
 def test_batch_answer_does_not_depend_on_other_segments() -> None:
     free = np.array([[0, 0], [0, 0], [1, 0], [1, 0], [0, 1], [0, 1]], dtype=bool)
     alone = line_of_sight(free, (2, 0), (5, 1))

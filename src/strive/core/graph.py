@@ -47,16 +47,29 @@ SCENE_GRAPH_FORMAT = "strive.scene_graph"
 SCENE_GRAPH_VERSION = 1
 
 
+def _umask() -> int:
+    """The process umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` atomically: a crash leaves the old file or the new, never half.
 
     The text goes to a temporary file in the same folder, is flushed and fsynced, then renamed
-    over the target.
+    over the target. The file gets the mode of the file it replaces, or the mode a plain
+    ``open()`` would give under the current umask.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        mode = target.stat().st_mode & 0o777  # keep the mode of the file being replaced
+    except FileNotFoundError:
+        mode = 0o666 & ~_umask()  # what a plain open() would give
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
+        os.fchmod(fd, mode)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()
@@ -271,7 +284,7 @@ class SceneGraph(FrozenModel):
                 f"{source}: format must be {SCENE_GRAPH_FORMAT!r}; got {data.get('format')!r}"
             )
         version = data.get("version")
-        if version != SCENE_GRAPH_VERSION:
+        if type(version) is not int or version != SCENE_GRAPH_VERSION:
             raise FileFormatError(
                 f"{source}: unsupported scene graph version {version!r} "
                 f"(this strive reads version {SCENE_GRAPH_VERSION})"

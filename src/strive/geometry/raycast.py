@@ -7,8 +7,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -85,14 +83,17 @@ def lines_of_sight(
         return out
     h, w = g.shape
     length = np.hypot(*(b - a).T)
-    # Process in chunks of similar sample counts to bound memory.
+    # Each segment gets its own samples t = k / m_i (k = 0..m_i), so the answer for a segment
+    # never depends on the other segments of the batch; shorter segments repeat their end point
+    # to fill the chunk's array. Chunks of similar lengths bound the memory.
+    m = np.ceil(length / step).astype(np.int64) + 1
     order = np.argsort(length)
     chunk = 4096
     for lo in range(0, n, chunk):
         idx = order[lo : lo + chunk]
-        k = math.ceil(float(length[idx].max()) / step) + 1
-        t = np.linspace(0.0, 1.0, k + 1)
-        pts = a[idx, None, :] + (b[idx] - a[idx])[:, None, :] * t[None, :, None]
+        k_max = int(m[idx].max())
+        t = np.minimum(np.arange(k_max + 1)[None, :] / m[idx][:, None], 1.0)
+        pts = a[idx, None, :] + (b[idx] - a[idx])[:, None, :] * t[:, :, None]
         r = np.rint(pts[..., 0]).astype(np.int64)
         c = np.rint(pts[..., 1]).astype(np.int64)
         inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
