@@ -517,3 +517,13 @@ def test_atomic_write_gives_the_mode_a_plain_write_would(tmp_path: Path) -> None
 def test_load_rejects_versions_that_only_compare_equal(version: object) -> None:
     with pytest.raises(FileFormatError, match="unsupported scene graph version"):
         SceneGraph.from_dict({**_valid(), "version": version})
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permissions")
+def test_atomic_write_keeps_the_mode_of_the_replaced_file(tmp_path: Path) -> None:
+    path = tmp_path / "graph.json"
+    path.write_text("old")
+    path.chmod(0o640)
+    small_graph().save(path)
+    assert path.stat().st_mode & 0o777 == 0o640
+    assert SceneGraph.load(path) == small_graph()
