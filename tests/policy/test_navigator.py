@@ -131,3 +131,16 @@ def test_bad_collaborators_are_named(scene: tuple[Any, Any, Any]) -> None:
         Navigator(robot, SimDetector(house), None, target="bed", policy="strive")
     with pytest.raises(InputError, match="policy must be one of"):
         Navigator(robot, SimDetector(house), OfflineReasoner(), target="bed", policy="random")  # type: ignore[arg-type]
+
+
+def test_depth_contrast_tells_a_picture_from_an_object_in_front_of_a_wall() -> None:
+    from strive.policy.navigator import depth_contrast
+
+    mask = np.zeros((40, 40), dtype=bool)
+    mask[15:25, 15:25] = True
+    wall = np.full((40, 40), 3.0, dtype=np.float32)
+    assert depth_contrast(wall, mask) == pytest.approx(0.0)
+    standing = wall.copy()
+    standing[mask] = 2.0
+    assert depth_contrast(standing, mask) == pytest.approx(1.0)
+    assert depth_contrast(np.zeros((40, 40), np.float32), mask) is None

@@ -4,15 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from strive.prompt import PromptContext, verification_request
+from strive.prompt import PromptContext, reverification_request, verification_request
 from strive.vlm import OfflineReasoner
 
 IMAGE = np.zeros((48, 64, 3), np.uint8)
 
 
-def _ask(target: str, centre: tuple[float, float, float], size: tuple[float, float, float]) -> bool:
+def _ask(
+    target: str,
+    centre: tuple[float, float, float],
+    size: tuple[float, float, float],
+    *,
+    second_look: bool = True,
+) -> bool:
     ctx = PromptContext(target=target, position=(0.0, 0.0, 0.0))
-    req = verification_request(
+    build = reverification_request if second_look else verification_request
+    req = build(
         ctx,
         image=IMAGE,
         box_xyxy=(10, 10, 30, 30),
@@ -29,6 +36,11 @@ def _ask(target: str, centre: tuple[float, float, float], size: tuple[float, flo
 
 def test_a_plant_hanging_flat_on_a_wall_is_rejected() -> None:
     assert not _ask("plant", (2.0, 1.0, 1.5), (0.8, 0.03, 0.6))
+
+
+def test_a_first_flat_sighting_is_not_rejected_for_its_shape() -> None:
+    # a plant on a shelf seen head-on shows one face; the second look decides
+    assert _ask("plant", (2.0, 1.0, 1.3), (0.4, 0.0, 0.6), second_look=False)
 
 
 def test_a_plant_on_the_floor_passes() -> None:
@@ -93,3 +105,29 @@ def test_early_stop_weighs_what_the_explored_part_did_not_show() -> None:
     # a bathroom may still hide a toilet behind its occlusions; it is no place for a bed
     assert _keep_exploring("toilet")
     assert not _keep_exploring("bed")
+
+
+def _ask_behind(behind: float) -> bool:
+    ctx = PromptContext(target="plant", position=(0.0, 0.0, 0.0))
+    req = verification_request(
+        ctx,
+        image=IMAGE,
+        box_xyxy=(10, 10, 30, 30),
+        label="plant",
+        object_id=3,
+        confidence=0.9,
+        object_box=((2.0, 1.0, 1.5), (0.6, 0.02, 0.5)),
+        depth_contrast_m=behind,
+    )
+    assert '"depth_behind"' in req.user
+    reply = OfflineReasoner().complete(req)
+    assert reply.parsed is not None
+    return bool(reply.parsed["is_target"])
+
+
+def test_a_flat_detection_coplanar_with_the_wall_is_a_picture_at_first_sight() -> None:
+    assert not _ask_behind(0.01)
+
+
+def test_a_flat_looking_detection_standing_in_front_of_its_surroundings_passes() -> None:
+    assert _ask_behind(0.8)

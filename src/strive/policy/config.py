@@ -43,11 +43,13 @@ class PolicyConfig(FrozenModel):
         Collisions before a goal is given up.
     arrive_m : float
         Distance at which a navigation goal counts as reached.
+    retry_after_steps : int
+        A verified target that could not be reached yet is tried again after this many steps.
     """
 
     max_steps: int = Field(default=500, ge=1)
     success_distance_m: float = Field(default=1.0, gt=0.0)
-    approach_margin_m: float = Field(default=0.3, ge=0.0)
+    approach_margin_m: float = Field(default=0.5, ge=0.0)
     look_around_turns: int = Field(default=12, ge=0)
     turn_step_rad: float = Field(default=math.radians(30.0), gt=0.0)
     forward_step_m: float = Field(default=0.25, gt=0.0)
@@ -59,3 +61,4 @@ class PolicyConfig(FrozenModel):
     early_stop: bool = True
     max_collisions_per_goal: int = Field(default=4, ge=1)
     arrive_m: float = Field(default=0.2, gt=0.0)
+    retry_after_steps: int = Field(default=25, ge=1)

@@ -115,6 +115,28 @@ class _Sighting:
     box: tuple[int, int, int, int]
     label: str
     confidence: float
+    depth_contrast_m: float | None = None
+
+
+def depth_contrast(
+    depth: NDArray[np.floating[Any]], mask: NDArray[np.bool_], *, ring_px: int = 6
+) -> float | None:
+    """How far the surroundings of a detection lie behind it: median depth of a ring around
+    the mask minus the median depth of the mask, metres (``None`` without valid depth).
+
+    A picture on a wall is coplanar with the wall around it (≈ 0); an object stands in front of
+    what surrounds it (> 0.1 m).
+    """
+    import cv2
+
+    k = np.ones((2 * ring_px + 1, 2 * ring_px + 1), np.uint8)
+    ring = cv2.dilate(mask.astype(np.uint8), k).astype(bool) & ~mask
+    valid = np.isfinite(depth) & (depth > 0)
+    inner = depth[mask & valid]
+    outer = depth[ring & valid]
+    if inner.size < 5 or outer.size < 5:
+        return None
+    return float(np.median(outer) - np.median(inner))
 
 
 def _wrap(a: float) -> float:
@@ -222,6 +244,10 @@ class Navigator:
         self._blocked_xy: list[tuple[float, float]] = []
         self._unreachable: set[int] = set()
         self._handled: set[int] = set()
+        self._first_look_ok: set[int] = set()
+        self._accepted: set[int] = set()
+        self._deferred: dict[int, int] = {}
+        self._turns_left = 0
         self._sightings: dict[int, _Sighting] = {}
         self._early_stopped: set[int] = set()
         self._continue_rooms: set[int] = set()
@@ -245,7 +271,12 @@ class Navigator:
                 continue
             assert det.box_xyxy is not None
             self._sightings[node] = _Sighting(
-                obs.step, obs.rgb, det.box_xyxy, det.label, det.confidence
+                obs.step,
+                obs.rgb,
+                det.box_xyxy,
+                det.label,
+                det.confidence,
+                depth_contrast(obs.depth, det.mask),
             )
         xy, _ = self._pose()
         self._trajectory.append((round(xy[0], 2), round(xy[1], 2), 0.0))
@@ -271,10 +302,14 @@ class Navigator:
             return
         self._perceive()
 
-    def _look_around(self) -> bool:
-        """Turn a full circle; returns True when a new target candidate interrupted it."""
-        for _ in range(self.config.look_around_turns):
+    def _look_around(self, *, resume: bool = False) -> bool:
+        """Turn a full circle (or finish an interrupted one with ``resume``); True when a new
+        target candidate interrupted it."""
+        if not resume:
+            self._turns_left = self.config.look_around_turns
+        while self._turns_left > 0:
             self._act("turn_left", "look_around")
+            self._turns_left -= 1
             if self._pending_target() is not None:
                 return True
         return False
@@ -405,8 +440,13 @@ class Navigator:
         best: tuple[float, int] | None = None
         xy, _ = self._pose()
         handled = {objects.resolve(h) for h in self._handled}
+        waiting = {
+            objects.resolve(k)
+            for k, step in self._deferred.items()
+            if self.result.steps - step < self.config.retry_after_steps
+        }
         for nid in objects.candidates(self.target):
-            if nid in handled:
+            if nid in handled or nid in waiting:
                 continue
             node = objects.node(nid)
             d = math.hypot(node.position[0] - xy[0], node.position[1] - xy[1])
@@ -477,9 +517,11 @@ class Navigator:
         graph = self.result.graph
         node = self.builder.objects.node(self.builder.objects.resolve(node_id))
         sighting = None if second_look else self._sighting(node_id)
+        contrast = None
         if sighting is not None:
             image, box = sighting.rgb, sighting.box
             label, conf = sighting.label, sighting.confidence
+            contrast = sighting.depth_contrast_m
         else:
             box_now = self._box_in_current_frame(node_id)
             if box_now is None:
@@ -489,6 +531,9 @@ class Navigator:
                 return True  # nothing to show yet; the second look decides
             image, box = self._obs.rgb, box_now
             label, conf = node.label, node.confidence
+            now = self._sighting(node_id)
+            if now is not None and now.step == self._obs.step:
+                contrast = now.depth_contrast_m
         room = self._current_room(graph)
         room_labels = (
             [graph.object(o).label for o in graph.objects_of_room(room)] if room is not None else []
@@ -505,6 +550,7 @@ class Navigator:
                 room_labels=room_labels,
                 confidence=conf,
                 object_box=(node.position, node.size),
+                depth_contrast_m=contrast,
             )
         )
         return bool(decision.choice)
@@ -524,37 +570,45 @@ class Navigator:
         self._handled.add(node_id)
         self.result.rejected_objects.append(node_id)
 
+    def _defer(self, node_id: int) -> None:
+        """The target cannot be reached on the map yet: retry once the map has grown."""
+        self._deferred[node_id] = self.result.steps
+
     def _handle_target(self) -> bool:
-        """Verify, re-verify and approach a pending target; True when STOP was called."""
+        """Verify, re-verify and approach a pending target; True when STOP was called.
+
+        A verified target that cannot be reached yet (unknown space between) is deferred and
+        retried later without asking the VLM again.
+        """
         while (nid := self._pending_target()) is not None:
             self._refresh()
             uses_vlm = self.policy != "frontier" and self.config.verify
-            if uses_vlm and not self._verify(nid, second_look=False):
-                self._reject(nid)
-                continue
+            if uses_vlm and nid not in self._first_look_ok:
+                if not self._verify(nid, second_look=False):
+                    self._reject(nid)
+                    continue
+                self._first_look_ok.add(nid)
             f = self._field()
             points = self.builder.objects.points(self.builder.objects.resolve(nid))
-            if f is None or points.shape[0] == 0:
-                self._handled.add(nid)
+            goal = self._approach_goal(points, f) if f is not None and points.shape[0] else None
+            if f is None or goal is None:
+                self._defer(nid)
                 continue
-            goal = self._approach_goal(points, f)
-            if goal is None:
-                self._handled.add(nid)
-                continue
-            if uses_vlm and self.config.reverify:
+            if uses_vlm and self.config.reverify and nid not in self._accepted:
                 try:
                     path = f.path(goal)
                 except NoPathError:
-                    self._handled.add(nid)
+                    self._defer(nid)
                     continue
                 s = self._sighting(nid)
                 box = s.box if s is not None else (0, 0, 1, 1)
                 m = self.builder.map
+                assert self._obs is not None
                 view = reverification_viewpoint(
                     path,
                     points,
                     box,
-                    intrinsics=self._obs.intrinsics if self._obs else None,  # type: ignore[arg-type]
+                    intrinsics=self._obs.intrinsics,
                     camera_height_m=self.config.camera_height_m,
                     see_through=~m.obstacle,
                     spec=m.spec,
@@ -570,9 +624,10 @@ class Navigator:
                 f = self._field()
                 points = self.builder.objects.points(self.builder.objects.resolve(nid))
                 goal = self._approach_goal(points, f) if f is not None else None
-                if goal is None:
-                    self._handled.add(nid)
-                    continue
+            self._accepted.add(nid)
+            if goal is None:
+                self._defer(nid)
+                continue
             outcome = self._navigate(goal, interrupt=False, max_steps=150)
             if outcome != "reached":
                 # one replan from wherever we are
@@ -583,7 +638,7 @@ class Navigator:
                     goal2 is None
                     or self._navigate(goal2, interrupt=False, max_steps=80) != "reached"
                 ):
-                    self._handled.add(nid)
+                    self._defer(nid)
                     continue
             self._handled.add(nid)
             self.result.target_object_id = nid
@@ -779,6 +834,9 @@ class Navigator:
                 graph = self._refresh()
                 if self._handle_target():
                     break
+                if self._turns_left > 0:
+                    self._look_around(resume=True)
+                    continue
                 goal = self._next_goal(graph)
                 if goal is None:
                     self.result.end_reason = "exhausted"

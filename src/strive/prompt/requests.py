@@ -258,6 +258,7 @@ def _verification(
     confidence: float | None,
     second_look: bool,
     object_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    depth_contrast_m: float | None = None,
 ) -> VLMRequest:
     arr = _check_image(image)
     h, w = arr.shape[:2]
@@ -283,6 +284,8 @@ def _verification(
         info["position"] = c
         info["size"] = sz
         info["bottom_height"] = round(max(c[2] - sz[2] / 2.0, 0.0), 2)
+    if depth_contrast_m is not None:
+        info["depth_behind"] = round(check_finite_float(depth_contrast_m, "depth_contrast_m"), 2)
     labels = [str(s) for s in room_labels]
     if labels:
         info["room_objects"] = labels
@@ -321,6 +324,7 @@ def verification_request(
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
     object_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    depth_contrast_m: float | None = None,
 ) -> VLMRequest:
     """Context-aware verification of a detected target (purpose ``"verify"``).
 
@@ -343,6 +347,9 @@ def verification_request(
     object_box : ((x, y, z), (dx, dy, dz)), optional
         The object node's 3-D box (centre and size, metres): sent as ``position``, ``size``
         and ``bottom_height`` so that the model can weigh the geometry too.
+    depth_contrast_m : float, optional
+        How far the surroundings of the detection lie behind it (metres; sent as
+        ``depth_behind``): about 0 for a picture on a wall, more for an object.
 
     Returns
     -------
@@ -360,6 +367,7 @@ def verification_request(
         confidence=confidence,
         second_look=False,
         object_box=object_box,
+        depth_contrast_m=depth_contrast_m,
     )
 
 
@@ -373,6 +381,7 @@ def reverification_request(
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
     object_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    depth_contrast_m: float | None = None,
 ) -> VLMRequest:
     """The second look from the re-verification viewpoint (purpose ``"reverify"``).
 
@@ -388,6 +397,7 @@ def reverification_request(
         confidence=confidence,
         second_look=True,
         object_box=object_box,
+        depth_contrast_m=depth_contrast_m,
     )
 
 

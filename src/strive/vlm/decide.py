@@ -349,6 +349,7 @@ def verify_target(
     room_labels: Sequence[str] = (),
     confidence: float | None = None,
     object_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    depth_contrast_m: float | None = None,
 ) -> Decision:
     """Ask whether the detection in ``box_xyxy`` of ``image`` is the target.
 
@@ -370,6 +371,8 @@ def verify_target(
         Detector confidence.
     object_box : ((x, y, z), (dx, dy, dz)), optional
         The object node's 3-D box, metres (see :func:`strive.prompt.verification_request`).
+    depth_contrast_m : float, optional
+        How far the detection's surroundings lie behind it, metres.
 
     Returns
     -------
@@ -387,6 +390,7 @@ def verify_target(
         room_labels=room_labels,
         confidence=confidence,
         object_box=object_box,
+        depth_contrast_m=depth_contrast_m,
     )
     purpose = request.purpose
     session = _Session(vlm)

@@ -18,9 +18,10 @@ Rules (all documented in docs/vlm.md):
   target, not seen in the explored part, still hides behind the occlusions with probability
   ``p h / (p h + 1 - p) >= continue_threshold`` (``p = P(target | labels in the room)``,
   ``h = inner_hidden_share``).
-* **verification**: reject unless the label names the target; reject a flat detection hanging
-  on a wall (thinner than 0.1 m, bottom above 0.6 m) unless the target can be such a thing
-  (a TV, a picture ...); else accept iff the noisy-or of
+* **verification**: reject unless the label names the target; on the second look (from the
+  re-verification viewpoint) reject a detection that is still flat and hangs on a wall (thinner
+  than 0.1 m, bottom above 0.6 m) unless the target can be such a thing (a TV, a picture ...);
+  else accept iff the noisy-or of
   the detector confidence (0.5 when not sent) and ``P(target | room labels)`` reaches
   ``accept_threshold``.
 * **viewpoint**: ``score = p / (distance + 1 m)`` with ``p`` from the labels seen from the
@@ -175,6 +176,8 @@ FLAT_WALL_LABELS = frozenset(
 FLAT_MAX_DEPTH_M = 0.1
 #: ... whose lowest point is higher than this above the floor counts as a flat wall object.
 FLAT_MIN_BOTTOM_M = 0.6
+#: Surroundings closer behind a detection than this (metres) make it coplanar with them.
+COPLANAR_M = 0.05
 
 
 def _flat_on_wall(det: Mapping[str, Any]) -> tuple[float, float] | None:
@@ -269,7 +272,10 @@ class OfflineReasoner:
         temperature = max(0.0, float(request.temperature))
         try:
             if kind == "verify":
-                parsed = self._verify(target, _find_detection(request.user))
+                second = request.purpose == "reverify" or request.system == system_prompt(
+                    "reverify"
+                )
+                parsed = self._verify(target, _find_detection(request.user), second_look=second)
             else:
                 scene = _Scene(_find_scene(request.user))
                 if kind == "early_stop":
@@ -364,7 +370,9 @@ class OfflineReasoner:
             ),
         }
 
-    def _verify(self, target: str, det: Mapping[str, Any]) -> dict[str, Any]:
+    def _verify(
+        self, target: str, det: Mapping[str, Any], *, second_look: bool = False
+    ) -> dict[str, Any]:
         label = str(det.get("label", ""))
         if not same_label(label, target):
             return {
@@ -372,7 +380,13 @@ class OfflineReasoner:
                 "confidence": 0.9,
                 "reason": f"The detector label {label!r} does not name the {target}.",
             }
-        flat = _flat_on_wall(det)
+        # A picture is flat, hangs on a wall and is coplanar with the wall around it. The 3-D
+        # box of one sighting may hold a single face of a real object, so without the depth of
+        # the surroundings only the second look applies the shape test.
+        behind = det.get("depth_behind")
+        coplanar = isinstance(behind, int | float) and abs(float(behind)) < COPLANAR_M
+        known = isinstance(behind, int | float)
+        flat = _flat_on_wall(det) if (coplanar or (second_look and not known)) else None
         if flat is not None and not any(same_label(target, f) for f in FLAT_WALL_LABELS):
             return {
                 "is_target": False,
