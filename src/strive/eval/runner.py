@@ -437,7 +437,7 @@ def summarize(
             "n_houses": n_houses,
             "detector": config.detector,
             "vlm": config.vlm,
-            "model": config.model,
+            "model": config.model or _default_model(config.vlm),
             "base_url": config.base_url,
             "backend": config.backend,
             "workers": config.workers,
@@ -449,6 +449,12 @@ def summarize(
             else None,
         },
     }
+
+
+def _default_model(vlm: str) -> str:
+    from strive.vlm import DEFAULT_MODELS, OfflineReasoner
+
+    return OfflineReasoner.model if vlm == "offline" else DEFAULT_MODELS[vlm]
 
 
 def _plot(summary: dict[str, Any], path: Path) -> None:
