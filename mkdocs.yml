@@ -23,6 +23,7 @@ nav:
   - Home: index.md
   - Conventions (frames, units): conventions.md
   - Command line: cli.md
+  - Results: results.md
   - Guides:
       - The built-in simulator: simulator.md
       - The 2.5-D map: mapping.md
