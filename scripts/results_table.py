@@ -14,7 +14,9 @@ def main() -> None:
     out = Path(sys.argv[1])
     summary = json.loads((out / "summary.json").read_text())
     rows = summary["policies"]
-    print("| policy | episodes | SR | SPL | SoftSPL | DTG (m) | VLM calls / ep | prompt tokens / ep | s / ep |")
+    print(
+        "| policy | episodes | SR | SPL | SoftSPL | DTG (m) | VLM calls / ep | prompt tokens / ep | s / ep |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for name, m in rows.items():
         print(
@@ -23,16 +25,27 @@ def main() -> None:
             f"{m['prompt_tokens_per_episode']:.0f} | {m['seconds_per_episode']:.1f} |"
         )
     if "strive" in rows and "frontier" in rows and rows["frontier"]["spl"] > 0:
-        print(f"\nSTRIVE SPL / frontier SPL = {rows['strive']['spl'] / rows['frontier']['spl']:.2f}")
-    if "strive" in rows and "viewpoint" in rows and rows["viewpoint"]["prompt_tokens_per_episode"] > 0:
-        r = rows["strive"]["prompt_tokens_per_episode"] / rows["viewpoint"]["prompt_tokens_per_episode"]
+        print(
+            f"\nSTRIVE SPL / frontier SPL = {rows['strive']['spl'] / rows['frontier']['spl']:.2f}"
+        )
+    if (
+        "strive" in rows
+        and "viewpoint" in rows
+        and rows["viewpoint"]["prompt_tokens_per_episode"] > 0
+    ):
+        r = (
+            rows["strive"]["prompt_tokens_per_episode"]
+            / rows["viewpoint"]["prompt_tokens_per_episode"]
+        )
         print(f"STRIVE prompt tokens / viewpoint prompt tokens = {r:.2f}")
     recs = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines() if x.strip()]
     by_cat: dict[str, dict[str, list[bool]]] = {}
     for r in recs:
         if "skipped" in r:
             continue
-        by_cat.setdefault(r["object_category"], {}).setdefault(r["policy"], []).append(bool(r["success"]))
+        by_cat.setdefault(r["object_category"], {}).setdefault(r["policy"], []).append(
+            bool(r["success"])
+        )
     names = list(rows)
     print("\n| category | " + " | ".join(f"`{n}` SR" for n in names) + " |")
     print("|---|" + "---|" * len(names))
