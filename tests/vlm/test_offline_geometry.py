@@ -34,13 +34,11 @@ def _ask(
     return bool(reply.parsed["is_target"] if reply.parsed else '"is_target": true' in reply.text)
 
 
-def test_a_plant_hanging_flat_on_a_wall_is_rejected() -> None:
-    assert not _ask("plant", (2.0, 1.0, 1.5), (0.8, 0.03, 0.6))
-
-
-def test_a_first_flat_sighting_is_not_rejected_for_its_shape() -> None:
-    # a plant on a shelf seen head-on shows one face; the second look decides
+def test_shape_alone_rejects_nothing() -> None:
+    # a plant on a shelf seen head-on shows one face; without the depth around it the flat,
+    # high box says nothing
     assert _ask("plant", (2.0, 1.0, 1.3), (0.4, 0.0, 0.6), second_look=False)
+    assert _ask("plant", (2.0, 1.0, 1.5), (0.8, 0.03, 0.6))
 
 
 def test_a_plant_on_the_floor_passes() -> None:

@@ -45,6 +45,10 @@ class PolicyConfig(FrozenModel):
         Distance at which a navigation goal counts as reached.
     retry_after_steps : int
         A verified target that could not be reached yet is tried again after this many steps.
+    min_target_confidence, min_target_observations : float, int
+        A target node is acted on (verified or approached) once its mean detector confidence
+        reaches ``min_target_confidence`` or it has been detected ``min_target_observations``
+        times; weaker detections wait for more evidence. Applies to every policy.
     """
 
     max_steps: int = Field(default=500, ge=1)
@@ -62,3 +66,5 @@ class PolicyConfig(FrozenModel):
     max_collisions_per_goal: int = Field(default=4, ge=1)
     arrive_m: float = Field(default=0.2, gt=0.0)
     retry_after_steps: int = Field(default=25, ge=1)
+    min_target_confidence: float = Field(default=0.5, ge=0.0, le=1.0)
+    min_target_observations: int = Field(default=3, ge=1)

@@ -121,11 +121,13 @@ class _Sighting:
 def depth_contrast(
     depth: NDArray[np.floating[Any]], mask: NDArray[np.bool_], *, ring_px: int = 6
 ) -> float | None:
-    """How far the surroundings of a detection lie behind it: median depth of a ring around
-    the mask minus the median depth of the mask, metres (``None`` without valid depth).
+    """How far the surroundings of a detection lie behind it: the 75th percentile of the
+    depth in a ring around the mask minus the median depth of the mask, metres (``None``
+    without valid depth).
 
     A picture on a wall is coplanar with the wall around it (≈ 0); an object stands in front of
-    what surrounds it (> 0.1 m).
+    what surrounds it, at least in part (a plant on a table against a wall has the wall behind
+    it above the table), so the upper quartile of the ring lies behind it (> 0.1 m).
     """
     import cv2
 
@@ -136,7 +138,7 @@ def depth_contrast(
     outer = depth[ring & valid]
     if inner.size < 5 or outer.size < 5:
         return None
-    return float(np.median(outer) - np.median(inner))
+    return float(np.percentile(outer, 75) - np.median(inner))
 
 
 def _wrap(a: float) -> float:
@@ -449,6 +451,11 @@ class Navigator:
             if nid in handled or nid in waiting:
                 continue
             node = objects.node(nid)
+            if (
+                node.confidence < self.config.min_target_confidence
+                and node.n_observations < self.config.min_target_observations
+            ):
+                continue  # too weak a detection to act on yet
             d = math.hypot(node.position[0] - xy[0], node.position[1] - xy[1])
             if best is None or d < best[0]:
                 best = (d, nid)

@@ -272,10 +272,7 @@ class OfflineReasoner:
         temperature = max(0.0, float(request.temperature))
         try:
             if kind == "verify":
-                second = request.purpose == "reverify" or request.system == system_prompt(
-                    "reverify"
-                )
-                parsed = self._verify(target, _find_detection(request.user), second_look=second)
+                parsed = self._verify(target, _find_detection(request.user))
             else:
                 scene = _Scene(_find_scene(request.user))
                 if kind == "early_stop":
@@ -370,9 +367,7 @@ class OfflineReasoner:
             ),
         }
 
-    def _verify(
-        self, target: str, det: Mapping[str, Any], *, second_look: bool = False
-    ) -> dict[str, Any]:
+    def _verify(self, target: str, det: Mapping[str, Any]) -> dict[str, Any]:
         label = str(det.get("label", ""))
         if not same_label(label, target):
             return {
@@ -381,12 +376,11 @@ class OfflineReasoner:
                 "reason": f"The detector label {label!r} does not name the {target}.",
             }
         # A picture is flat, hangs on a wall and is coplanar with the wall around it. The 3-D
-        # box of one sighting may hold a single face of a real object, so without the depth of
-        # the surroundings only the second look applies the shape test.
+        # box of one sighting may hold a single face of a real object, so the shape test needs
+        # the depth of the surroundings too.
         behind = det.get("depth_behind")
         coplanar = isinstance(behind, int | float) and abs(float(behind)) < COPLANAR_M
-        known = isinstance(behind, int | float)
-        flat = _flat_on_wall(det) if (coplanar or (second_look and not known)) else None
+        flat = _flat_on_wall(det) if coplanar else None
         if flat is not None and not any(same_label(target, f) for f in FLAT_WALL_LABELS):
             return {
                 "is_target": False,
