@@ -105,7 +105,7 @@ def test_early_stop_weighs_what_the_explored_part_did_not_show() -> None:
     assert not _keep_exploring("bed")
 
 
-def _ask_behind(behind: float) -> bool:
+def _ask_behind(behind: float, *, centre_z: float = 1.5) -> bool:
     ctx = PromptContext(target="plant", position=(0.0, 0.0, 0.0))
     req = verification_request(
         ctx,
@@ -114,7 +114,7 @@ def _ask_behind(behind: float) -> bool:
         label="plant",
         object_id=3,
         confidence=0.9,
-        object_box=((2.0, 1.0, 1.5), (0.6, 0.02, 0.5)),
+        object_box=((2.0, 1.0, centre_z), (0.6, 0.02, 0.5)),
         depth_contrast_m=behind,
     )
     assert '"depth_behind"' in req.user
@@ -129,3 +129,8 @@ def test_a_flat_detection_coplanar_with_the_wall_is_a_picture_at_first_sight() -
 
 def test_a_flat_looking_detection_standing_in_front_of_its_surroundings_passes() -> None:
     assert _ask_behind(0.8)
+
+
+def test_a_flat_looking_plant_on_a_counter_is_no_picture() -> None:
+    # bottom at 0.85 m: furniture height, not where pictures hang
+    assert _ask_behind(0.01, centre_z=1.1)

@@ -20,7 +20,7 @@ Rules (all documented in docs/vlm.md):
   ``h = inner_hidden_share``).
 * **verification**: reject unless the label names the target; on the second look (from the
   re-verification viewpoint) reject a detection that is still flat and hangs on a wall (thinner
-  than 0.1 m, bottom above 0.6 m) unless the target can be such a thing (a TV, a picture ...);
+  than 0.1 m, bottom above 1.0 m) unless the target can be such a thing (a TV, a picture ...);
   else accept iff the noisy-or of
   the detector confidence (0.5 when not sent) and ``P(target | room labels)`` reaches
   ``accept_threshold``.
@@ -174,8 +174,9 @@ FLAT_WALL_LABELS = frozenset(
 
 #: A detection thinner than this (horizontal extent, metres) ...
 FLAT_MAX_DEPTH_M = 0.1
-#: ... whose lowest point is higher than this above the floor counts as a flat wall object.
-FLAT_MIN_BOTTOM_M = 0.6
+#: ... whose lowest point is higher than this above the floor counts as a flat wall object:
+#: pictures hang at eye level, while furniture tops (tables, counters) end at about 1 m.
+FLAT_MIN_BOTTOM_M = 1.0
 #: Surroundings closer behind a detection than this (metres) make it coplanar with them.
 COPLANAR_M = 0.05
 
