@@ -78,17 +78,23 @@ def draw_scene_map(
     img = np.full((*spec.shape, 3), 0.55)
     img[free] = (0.97, 0.97, 0.97)
     if room_labels is not None:
-        cmap = plt.get_cmap("tab20")
+        cmap = plt.get_cmap("Pastel1")
         labs = np.unique(room_labels[room_labels > 0])
         for lab in labs:
-            colour = np.asarray(cmap(int(lab) % 20)[:3])
+            colour = np.asarray(cmap(int(lab) % 9)[:3])
             m = (room_labels == lab) & free
-            img[m] = 0.55 * colour + 0.45
+            img[m] = 0.8 * colour + 0.2
     img[obstacle] = (0.15, 0.15, 0.18)
     if frontier is not None:
-        img[frontier] = (1.0, 0.55, 0.0)
+        img[frontier] = (0.9, 0.1, 0.1)
     h_in = 6.5
-    aspect = (x1 - x0) / max(y1 - y0, 1e-6)
+    known_cells = free | obstacle
+    if known_cells.any():
+        kr = np.flatnonzero(known_cells.any(axis=1))
+        kc = np.flatnonzero(known_cells.any(axis=0))
+        aspect = (kc[-1] - kc[0] + 40) / max(kr[-1] - kr[0] + 40, 1)
+    else:
+        aspect = (x1 - x0) / max(y1 - y0, 1e-6)
     fig, ax = plt.subplots(
         figsize=(min(max(h_in * aspect, 4.0), 14.0), h_in + 0.25 * len(notes)), dpi=dpi
     )
@@ -144,6 +150,14 @@ def draw_scene_map(
         ax.plot(t[-1, 0], t[-1, 1], "*", color="#d1a", ms=12)
     for g in goals_xy:
         ax.plot(g[0], g[1], "*", color="#fc0", mec="k", ms=12)
+    known = free | obstacle
+    if known.any():
+        rows = np.flatnonzero(known.any(axis=1))
+        cols = np.flatnonzero(known.any(axis=0))
+        res = spec.resolution_m
+        pad = 1.0
+        ax.set_xlim(x0 + cols[0] * res - pad, x0 + (cols[-1] + 1) * res + pad)
+        ax.set_ylim(y0 + rows[0] * res - pad, y0 + (rows[-1] + 1) * res + pad)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title, fontsize=9)
