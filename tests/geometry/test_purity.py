@@ -33,6 +33,7 @@ from strive.geometry import (
     project_points,
     valid_depth_mask,
     world_to_cell,
+    wrap_angle,
 )
 
 CAM = CameraIntrinsics.from_hfov(width=8, height=6)
@@ -85,6 +86,7 @@ CASES: dict[str, tuple[Callable[..., Any], Callable[[], list[Any]], dict[str, An
     "cast_rays": (cast_rays, lambda: [_free(), np.array([1.0, 1.0])], {"max_range_cells": 4.0}),
     "mask_to_polygons": (mask_to_polygons, lambda: [_mask(), SPEC], {}),
     "polygon_to_mask": (polygon_to_mask, lambda: [mask_to_polygons(_mask(), SPEC)[0], SPEC], {}),
+    "wrap_angle": (wrap_angle, lambda: [np.array([0.5, 4.0, -7.0])], {}),
 }
 
 

@@ -1,5 +1,6 @@
 """Pure geometry over arrays: grids, camera models, line of sight, polygons."""
 
+from strive.geometry.angles import wrap_angle
 from strive.geometry.camera import (
     DEPTH_MAX_M,
     DEPTH_MIN_M,
@@ -28,4 +29,5 @@ __all__ = [
     "project_points",
     "valid_depth_mask",
     "world_to_cell",
+    "wrap_angle",
 ]

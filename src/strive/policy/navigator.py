@@ -30,6 +30,7 @@ from strive.core.checks import check_option
 from strive.core.errors import InputError, NoPathError
 from strive.core.graph import SceneGraph
 from strive.core.observation import Observation
+from strive.geometry.angles import wrap_angle
 from strive.geometry.camera import project_points
 from strive.geometry.grid import cell_to_world, world_to_cell
 from strive.policy.config import POLICIES, PolicyConfig, PolicyName
@@ -139,10 +140,6 @@ def depth_contrast(
     if inner.size < 5 or outer.size < 5:
         return None
     return float(np.percentile(outer, 75) - np.median(inner))
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def penalised_room_distances(
@@ -319,7 +316,7 @@ class Navigator:
     def _face(self, yaw_target: float) -> None:
         for _ in range(int(math.ceil(math.pi / self.config.turn_step_rad)) + 1):
             _, yaw = self._pose()
-            err = _wrap(yaw_target - yaw)
+            err = wrap_angle(yaw_target - yaw)
             if abs(err) <= 0.5 * self.config.turn_step_rad + 1e-6:
                 return
             self._act("turn_left" if err > 0 else "turn_right", "face")

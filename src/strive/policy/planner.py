@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from strive.core.checks import check_array, check_positive
 from strive.core.errors import InputError, NoPathError
 from strive.core.grid import GridSpec
+from strive.geometry.angles import wrap_angle
 from strive.geometry.grid import cell_to_world, cells_in_bounds, world_to_cell
 from strive.protocols import Action
 
@@ -212,10 +213,6 @@ def path_length_m(path_xy: ArrayLike) -> float:
     return float(np.hypot(*np.diff(p, axis=0).T).sum())
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 def follow_path(
     xy: tuple[float, float],
     yaw_rad: float,
@@ -251,7 +248,7 @@ def follow_path(
     j = min(j, path_xy.shape[0] - 1)
     target = path_xy[j]
     heading = math.atan2(float(target[1] - here[1]), float(target[0] - here[0]))
-    err = _wrap(heading - yaw_rad)
+    err = wrap_angle(heading - yaw_rad)
     if abs(err) > 0.5 * turn_step_rad + 1e-6:
         return ("turn_left" if err > 0 else "turn_right"), i
     return "move_forward", i
