@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import logging
 import sys
 from collections.abc import Sequence
@@ -33,8 +32,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     for name in _COMMANDS:
-        if importlib.util.find_spec(f"strive.cli.{name}") is None:  # TODO(lead): remove
-            continue
         module = importlib.import_module(f"strive.cli.{name}")
         module.add_parser(sub)
     return parser
