@@ -27,7 +27,11 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand registered."""
-    parser = _Parser(prog="strive", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(
+        prog="strive",
+        description="STRIVE scene graphs and zero-shot object navigation: run an episode, "
+        "evaluate policies, segment a robot map into rooms, or benchmark.",
+    )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
