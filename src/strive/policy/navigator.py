@@ -617,14 +617,16 @@ class Navigator:
                     see_through=~m.obstacle,
                     spec=m.spec,
                 )
+                # No point on the path gives a better view (appendix rule): the first look
+                # was the best one available, so there is nothing to re-verify.
                 if view is not None:
                     self._navigate(view.xy, interrupt=False)
-                centre = points.mean(axis=0)
-                xy, _ = self._pose()
-                self._face(math.atan2(float(centre[1] - xy[1]), float(centre[0] - xy[0])))
-                if not self._verify(nid, second_look=True):
-                    self._reject(nid)
-                    continue
+                    centre = points.mean(axis=0)
+                    xy, _ = self._pose()
+                    self._face(math.atan2(float(centre[1] - xy[1]), float(centre[0] - xy[0])))
+                    if not self._verify(nid, second_look=True):
+                        self._reject(nid)
+                        continue
                 f = self._field()
                 points = self.builder.objects.points(self.builder.objects.resolve(nid))
                 goal = self._approach_goal(points, f) if f is not None else None
