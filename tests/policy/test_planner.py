@@ -102,3 +102,14 @@ def test_snap_finds_nearest_traversable_cell() -> None:
     trav[10, 10] = True
     assert snap_to_traversable(trav, SPEC, (1.0, 1.2), max_distance_m=0.5) == (10, 10)
     assert snap_to_traversable(trav, SPEC, (3.0, 2.5), max_distance_m=0.5) is None
+
+
+def test_path_only_field_gives_the_same_path_and_reachability() -> None:
+    trav = _room_with_wall()
+    full = distance_field(trav, SPEC, (0.55, 0.55))
+    fast = distance_field(trav, SPEC, (0.55, 0.55), geometric_lengths=False)
+    np.testing.assert_array_equal(full.path((3.55, 0.55)), fast.path((3.55, 0.55)))
+    np.testing.assert_array_equal(np.isfinite(full.lengths_m), np.isfinite(fast.lengths_m))
+    # weighted costs are never below the geometric lengths
+    ok = np.isfinite(full.lengths_m)
+    assert np.all(fast.lengths_m[ok] >= full.lengths_m[ok] - 1e-9)

@@ -339,7 +339,8 @@ class Navigator:
             mask[max(r - k, 0) : r + k + 1, max(c - k, 0) : c + k + 1] = True
         return mask
 
-    def _field(self) -> DistanceField | None:
+    def _field(self, *, geometric_lengths: bool = True) -> DistanceField | None:
+        """Path field from the agent; ``geometric_lengths=False`` when only paths are needed."""
         xy, _ = self._pose()
         try:
             return distance_field(
@@ -347,6 +348,7 @@ class Navigator:
                 self.builder.map.spec,
                 xy,
                 blocked=self._blocked_mask(),
+                geometric_lengths=geometric_lengths,
             )
         except NoPathError:
             return None
@@ -363,7 +365,7 @@ class Navigator:
             if math.hypot(goal_xy[0] - xy[0], goal_xy[1] - xy[1]) < self.config.arrive_m:
                 return "reached"
             if path is None or since_plan >= 8:
-                f = self._field()
+                f = self._field(geometric_lengths=False)
                 if f is None:
                     return "failed"
                 try:

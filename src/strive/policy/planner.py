@@ -130,6 +130,7 @@ def distance_field(
     clearance_cost: float = 1.0,
     clearance_m: float = 0.3,
     snap_m: float = 0.6,
+    geometric_lengths: bool = True,
 ) -> DistanceField:
     """Cheapest-path lengths from ``source_xy`` over the traversable cells.
 
@@ -149,6 +150,10 @@ def distance_field(
         Width of that band.
     snap_m : float
         Largest snap distance for the source.
+    geometric_lengths : bool
+        Report geometric path lengths (a second, unit-cost pass). With ``False`` the field
+        holds the weighted costs in metres-equivalent (larger near obstacles) and costs half:
+        enough when only paths and reachability are needed.
 
     Returns
     -------
@@ -187,7 +192,7 @@ def distance_field(
     mcp = MCP_Geometric(costs)
     local_source = (source[0] - r0, source[1] - c0)
     cum, _ = mcp.find_costs([local_source])
-    if clearance_cost > 0:
+    if clearance_cost > 0 and geometric_lengths:
         # paths follow the weighted costs; reported lengths are geometric (unit-cost pass)
         unit = MCP_Geometric(np.where(sub, 1.0, np.inf))
         lengths, _ = unit.find_costs([local_source])
