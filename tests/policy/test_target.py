@@ -103,3 +103,40 @@ def test_book_phases_follow_merges_and_the_furthest_phase_wins() -> None:
     book.set_phase(1, "rejected")
     assert book.phase(b, 3) == "rejected"  # type: ignore[arg-type]
     assert book.phase(b, 2) == "new"  # type: ignore[arg-type]
+
+
+class _Placed(FloorPlan):
+    """The floor plan with object points, for :func:`room_context`."""
+
+    def __init__(self, points: dict[int, Any], *, rooms_known: bool = True) -> None:
+        super().__init__(rooms_known=rooms_known)
+        self.points = points
+
+    def object_points(self, object_id: int) -> Any:
+        return self.points[object_id]
+
+
+def _node(nid: int, label: str, xy: tuple[float, float]) -> Any:
+    from strive.core import ObjectNode
+
+    return ObjectNode(
+        id=nid, label=label, confidence=0.9, position=(xy[0], xy[1], 0.4), size=(0.4, 0.4, 0.8)
+    )
+
+
+def test_the_room_context_is_the_candidates_room_not_the_agents() -> None:
+    from strive.policy import room_context
+
+    toilet = _object_behind_the_wall()  # in room 2 (x > 3.5 m)
+    objects = [
+        _node(1, "toilet", (3.85, 1.05)),
+        _node(2, "sink", (5.0, 2.0)),  # room 2
+        _node(3, "sofa", (1.0, 2.0)),  # room 1, where the agent stands
+        _node(4, "towel", (6.5, 0.5)),  # room 2
+    ]
+    plan = _Placed({1: toilet})
+    got = room_context(plan, objects, 1, fallback=["sofa"])  # type: ignore[arg-type]
+    assert got == ["sink", "towel"]  # the candidate itself is not its own context
+    # a room layer that places nothing: the agent's room it was given
+    unknown = _Placed({1: toilet}, rooms_known=False)
+    assert room_context(unknown, objects, 1, fallback=["sofa"]) == ["sofa"]  # type: ignore[arg-type]

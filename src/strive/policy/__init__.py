@@ -34,7 +34,7 @@ from strive.policy.navigator import Navigator
 from strive.policy.planner import DistanceField, distance_field, follow_path, path_length_m
 from strive.policy.records import ExplorationState, Goal, NavigationResult, Sighting
 from strive.policy.reverify import ReverificationView, reverification_viewpoint
-from strive.policy.target import TargetBook, approach_goal, depth_contrast
+from strive.policy.target import TargetBook, approach_goal, depth_contrast, room_context
 
 __all__ = [
     "POLICIES",
@@ -69,6 +69,7 @@ __all__ = [
     "request_record",
     "response_record",
     "reverification_viewpoint",
+    "room_context",
     "selector_for",
     "verify_target",
     "viewpoint_distances",

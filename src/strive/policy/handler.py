@@ -23,7 +23,7 @@ from strive.policy.motion import Motion
 from strive.policy.planner import DistanceField
 from strive.policy.records import NavigationResult
 from strive.policy.reverify import reverification_viewpoint
-from strive.policy.target import TargetBook, approach_goal, multi_view_confidence
+from strive.policy.target import TargetBook, approach_goal, multi_view_confidence, room_context
 from strive.prompt import PromptContext
 from strive.protocols import VLM
 
@@ -195,10 +195,13 @@ class TargetHandler:
             contrast = latest.depth_contrast_m if now and latest is not None else None
         # the multi-view evidence of the node, not the one detection's score
         conf = multi_view_confidence(node, h.targets.target)
+        # the room the candidate stands in (seen through a door: the next room), by the
+        # agent's own room layer; the agent's room only when the layer does not place it
         room = h.current_room(graph)
-        labels = (
+        here = (
             [graph.object(o).label for o in graph.objects_of_room(room)] if room is not None else []
         )
+        labels = room_context(h.builder, graph.objects, nid, fallback=here)
         decision = verify_target(
             h.vlm,
             h.context(graph),

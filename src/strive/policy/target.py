@@ -21,6 +21,7 @@ map does not call obstacles) and lies in the object's room by the agent's room l
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -45,6 +46,7 @@ __all__ = [
     "depth_contrast",
     "multi_view_confidence",
     "object_room",
+    "room_context",
 ]
 
 TargetPhase = Literal["new", "looked", "accepted", "rejected", "reached"]
@@ -83,6 +85,32 @@ def object_room(builder: SceneGraphBuilder, points: NDArray[np.float64]) -> int 
         return None
     ids, counts = np.unique(rooms, return_counts=True)
     return int(ids[int(np.argmax(counts))])
+
+
+def room_context(
+    builder: SceneGraphBuilder,
+    objects: Sequence[ObjectNode],
+    object_id: int,
+    *,
+    fallback: Sequence[str] = (),
+) -> list[str]:
+    """The labels of the other objects in the room of object ``object_id``, by the agent's room
+    layer: the room the verifier is told the candidate stands in.
+
+    An object seen through a doorway stands in the next room, not in the agent's: a toilet seen
+    from the hall is judged by the bathroom's sink, not by the hall's sofa. The object's room is
+    the one most of its points fall in (:func:`object_room`); an object is in it when its
+    centre is. ``fallback`` (the labels of the agent's room) is returned when the room layer
+    does not place the candidate.
+    """
+    room = object_room(builder, builder.object_points(object_id))
+    others = [o for o in objects if o.id != object_id]
+    if room is None:
+        return list(fallback)
+    if not others:
+        return []
+    where = builder.rooms_at(np.asarray([o.position[:2] for o in others], dtype=np.float64))
+    return [o.label for o, r in zip(others, where, strict=True) if int(r) == room]
 
 
 def approach_goal(
