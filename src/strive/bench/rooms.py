@@ -41,7 +41,7 @@ def make_floor(
         h, w = r1 - r0, c1 - c0
         if (
             depth > 6
-            or (h < 2 * min_side and w < 2 * min_side)
+            or (h <= 2 * min_side and w <= 2 * min_side)
             or (depth > 2 and rng.random() < 0.2)
         ):
             rooms.append((r0, r1, c0, c1))

@@ -273,36 +273,62 @@ def _area_px(area_m2: float, spec: GridSpec) -> float:
     return area_m2 / spec.cell_area_m2
 
 
+def _components(
+    mask: NDArray[np.bool_], *, connectivity: int
+) -> tuple[int, NDArray[Any], NDArray[np.int32]]:
+    """``(n, labels, stats)`` of ``cv2.connectedComponentsWithStats`` on a bool mask.
+
+    The labels are 16-bit when they provably fit (fewer than 65535 components: at most one
+    per cell, per 2 × 2 block with 8-connectivity, per cell that has no earlier neighbour in
+    raster order), else 32-bit. OpenCV labels 16 bits on one thread and 32 bits in parallel;
+    the 16-bit pass costs about a third of the CPU time.
+    """
+    import cv2
+
+    h, w = mask.shape
+    fits = (-(-h // 2) * -(-w // 2) if connectivity == 8 else -(-h * w // 2)) < 65535
+    if not fits and np.count_nonzero(mask) >= 65535:
+        first = mask.copy()
+        first[:, 1:] &= ~mask[:, :-1]
+        first[1:, :] &= ~mask[:-1, :]
+        if connectivity == 8:
+            first[1:, 1:] &= ~mask[:-1, :-1]
+            first[1:, :-1] &= ~mask[:-1, 1:]
+        fits = np.count_nonzero(first) < 65535
+    if not fits:
+        fits = np.count_nonzero(mask) < 65535
+    n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask.view(np.uint8), connectivity, cv2.CV_16U if fits else cv2.CV_32S, cv2.CCL_DEFAULT
+    )
+    return int(n), np.asarray(lab), np.asarray(stats, dtype=np.int32)
+
+
 def _remove_small(
     mask: NDArray[np.bool_], max_px: float, *, connectivity: int
 ) -> NDArray[np.bool_]:
     """``mask`` without its components of at most ``max_px`` cells."""
-    import cv2
-
     if max_px < 1 or not mask.any():
         return mask
-    _n, lab, stats, _ = cv2.connectedComponentsWithStats(
-        mask.view(np.uint8), connectivity=connectivity
-    )
-    small = stats[:, cv2.CC_STAT_AREA] <= max_px
+    _n, lab, stats = _components(mask, connectivity=connectivity)
+    small = stats[:, 4] <= max_px
     small[0] = False
-    out: NDArray[np.bool_] = mask & ~small[lab]
+    if not small.any():
+        return mask
+    out: NDArray[np.bool_] = mask & ~np.take(small, lab)
     return out
 
 
 def _fill_small_holes(known: NDArray[np.bool_], max_px: float) -> NDArray[np.bool_]:
     """Cells of ``~known`` in components (4-connected) that avoid the border and have <= max_px cells."""
-    import cv2
-
     hole = ~known
     if max_px < 1 or not hole.any():
         return np.zeros_like(known)
-    _n, lab, stats, _ = cv2.connectedComponentsWithStats(hole.view(np.uint8), connectivity=4)
+    _n, lab, stats = _components(hole, connectivity=4)
     x, y, w, h, a = (stats[:, i] for i in range(5))
     inner = (x > 0) & (y > 0) & (x + w < known.shape[1]) & (y + h < known.shape[0])
     ok = inner & (a <= max_px)
     ok[0] = False
-    filled: NDArray[np.bool_] = ok[lab]
+    filled: NDArray[np.bool_] = np.take(ok, lab)
     return filled
 
 
@@ -332,17 +358,15 @@ def _sub_spec(spec: GridSpec, window: tuple[slice, slice]) -> GridSpec:
 
 
 def _seeds(
-    space: NDArray[np.bool_], spec: GridSpec, p: RoomParams
-) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
-    """Seed labels (int32, 0 = none) and the L1 distance of ``space`` cells to the background.
+    space: NDArray[np.bool_], dist: NDArray[np.float32], spec: GridSpec, p: RoomParams
+) -> NDArray[np.int32]:
+    """Seed labels (int32, 0 = none) of ``space``, ``dist`` its L1 distance to the background
+    (:func:`_l1_distance`).
 
     Works component by component: each component of the eroded free space that is still above
     the seed window is a task with its own bounding box, so the work shrinks with the erosion.
     """
-    import cv2
-
     h, w = space.shape
-    dist = _l1_distance(space)
     seeds = np.zeros((h, w), dtype=np.int32)
     lo = _area_px(p.seed_min_area_m2, spec)
     hi = _area_px(p.seed_max_area_m2, spec)
@@ -366,18 +390,22 @@ def _seeds(
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
         hh, ww = mask.shape
         level = mask & (dist[r0 : r0 + hh, c0 : c0 + ww] > k)
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(level.view(np.uint8), connectivity=8)
+        n, lab, stats = _components(level, connectivity=8)
         if n == 1:  # the component vanishes at this level: seed it as it was
             if area0 >= lo:
                 put(r0, c0, mask)
             continue
-        for i in range(1, n):
-            x, y, bw, bh, area = (int(v) for v in stats[i])
-            if area > hi and k < p.max_iterations:
-                tasks.append((r0 + y, c0 + x, lab[y : y + bh, x : x + bw] == i, k, area))
-            elif area >= lo:
-                put(r0 + y, c0 + x, lab[y : y + bh, x : x + bw] == i)
-    return seeds, dist
+        for i, (x, y, bw, bh, area) in enumerate(stats.tolist()[1:], start=1):
+            task = area > hi and k < p.max_iterations
+            if not task and area < lo:
+                continue
+            # A single component is the whole level; else cut it out of the label image.
+            comp = level[y : y + bh, x : x + bw] if n == 2 else lab[y : y + bh, x : x + bw] == i
+            if task:
+                tasks.append((r0 + y, c0 + x, comp, k, area))
+            else:
+                put(r0 + y, c0 + x, comp)
+    return seeds
 
 
 def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
@@ -581,112 +609,152 @@ def _touching_pairs(
     return out
 
 
-def _label_boxes(labels: NDArray[np.int32], n: int) -> list[tuple[slice, ...] | None]:
-    """Bounding box of each label ``1..n`` (index ``label - 1``; None when absent).
+def _runs(
+    labels: NDArray[np.int32],
+) -> tuple[NDArray[np.int32], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """Maximal horizontal runs of one positive label, in raster order.
 
-    The same as ``scipy.ndimage.find_objects``, without importing scipy (which costs a
-    quarter of a second of a ``strive rooms`` process): a label is present in a row (column)
-    exactly when one of its horizontal (vertical) runs starts there.
+    Returns ``(label, row, col0, col1)`` arrays, ``col1`` exclusive. One comparison pass over
+    the image; everything else :func:`_label_table` needs is computed on the runs.
     """
+    w = labels.shape[1]
+    flat = np.ascontiguousarray(labels).ravel()
+    new = np.empty(flat.size, dtype=bool)
+    new[:1] = True
+    np.not_equal(flat[1:], flat[:-1], out=new[1:])
+    new[::w] = True
+    start = np.flatnonzero(new)
+    stop = np.empty_like(start)
+    stop[:-1] = start[1:]
+    stop[-1:] = flat.size
+    lab = flat[start]
+    keep = lab > 0
+    start, stop, lab = start[keep], stop[keep], lab[keep]
+    row = start // w
+    return lab, row, start - row * w, stop - row * w
+
+
+@dataclass(frozen=True)
+class _LabelTable:
+    """Per label ``0..n`` (index = label): cell count, bounding box ``[r0, r1) × [c0, c1)``,
+    sums of the cells' row and column indices; ``pairs``: codes ``a * (n + 1) + b``, ``a < b``,
+    of the label pairs whose cells touch (8-neighbourhood)."""
+
+    count: NDArray[np.int64]
+    r0: NDArray[np.int64]
+    r1: NDArray[np.int64]
+    c0: NDArray[np.int64]
+    c1: NDArray[np.int64]
+    sum_r: NDArray[np.int64]
+    sum_c: NDArray[np.int64]
+    pairs: NDArray[np.int64]
+
+
+def _label_table(labels: NDArray[np.int32], n: int) -> _LabelTable:
+    """:class:`_LabelTable` of a label image with labels ``0..n``, from its runs."""
     h, w = labels.shape
-    out: list[tuple[slice, ...] | None] = [None] * n
-    if n == 0 or labels.size == 0:
+    lab, row, c0, c1 = _runs(labels)
+    length = c1 - c0
+
+    def total(weights: NDArray[Any]) -> NDArray[np.int64]:
+        # float64 sums of integers below 2**53: exact.
+        out: NDArray[np.int64] = np.bincount(lab, weights=weights, minlength=n + 1).astype(np.int64)
         return out
-    pos = labels > 0
-    starts = pos.copy()
-    starts[:, 1:] &= labels[:, 1:] != labels[:, :-1]
-    rr, cc = np.nonzero(starts)
-    rows = np.zeros((n + 1, h), dtype=bool)
-    rows[labels[rr, cc], rr] = True
-    starts = pos
-    starts[1:, :] &= labels[1:, :] != labels[:-1, :]
-    rr, cc = np.nonzero(starts)
-    cols = np.zeros((n + 1, w), dtype=bool)
-    cols[labels[rr, cc], cc] = True
-    present = np.asarray(rows.any(axis=1), dtype=bool).tolist()
-    r0: list[int] = rows.argmax(axis=1).tolist()
-    r1: list[int] = (h - rows[:, ::-1].argmax(axis=1)).tolist()
-    c0: list[int] = cols.argmax(axis=1).tolist()
-    c1: list[int] = (w - cols[:, ::-1].argmax(axis=1)).tolist()
-    for i in range(1, n + 1):
-        if present[i]:
-            out[i - 1] = (slice(r0[i], r1[i]), slice(c0[i], c1[i]))
-    return out
+
+    r0 = np.full(n + 1, h, dtype=np.int64)
+    r1 = np.zeros(n + 1, dtype=np.int64)
+    b0 = np.full(n + 1, w, dtype=np.int64)
+    b1 = np.zeros(n + 1, dtype=np.int64)
+    np.minimum.at(r0, lab, row)
+    np.maximum.at(r1, lab, row + 1)
+    np.minimum.at(b0, lab, c0)
+    np.maximum.at(b1, lab, c1)
+    # Touching runs. In one row: consecutive runs that meet (maximal runs of different labels).
+    meet = (row[1:] == row[:-1]) & (c1[:-1] == c0[1:])
+    pa, pb = [lab[:-1][meet]], [lab[1:][meet]]
+    # In the next row: runs [a0, a1) and [b0, b1) are 8-adjacent iff b0 <= a1 and b1 >= a0.
+    # Keys row * (w + 2) + col are sorted (raster order) and keep rows apart.
+    stride = w + 2
+    k_start = row * stride + c0
+    k_stop = row * stride + c1
+    first = np.searchsorted(k_stop, (row + 1) * stride + c0 - 1, side="right")
+    last = np.searchsorted(k_start, (row + 1) * stride + c1 + 1, side="left")
+    cnt = np.maximum(last - first, 0)
+    if cnt.any():
+        i = np.repeat(np.arange(lab.size), cnt)
+        j = first[i] + np.arange(i.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        pa.append(lab[i])
+        pb.append(lab[j])
+    a = np.concatenate(pa).astype(np.int64)
+    b = np.concatenate(pb).astype(np.int64)
+    diff = a != b
+    a, b = a[diff], b[diff]
+    pairs = np.unique(np.minimum(a, b) * (n + 1) + np.maximum(a, b))
+    return _LabelTable(
+        count=total(length),
+        r0=r0,
+        r1=r1,
+        c0=b0,
+        c1=b1,
+        sum_r=total(length * row),
+        sum_c=total((c0 + c1 - 1) * length // 2),
+        pairs=pairs,
+    )
 
 
-def _relabel(labels: NDArray[np.int32]) -> NDArray[np.int32]:
-    """Renumber positive labels to 1..K, ordered by the lower-left corner of their bounding box."""
-    return _relabel_boxes(labels)[0]
+def _label_boxes(labels: NDArray[np.int32], n: int) -> list[tuple[slice, slice] | None]:
+    """Bounding box of each label ``1..n`` (index ``label - 1``; None when absent)."""
+    t = _label_table(labels, n)
+    present = (t.count[1:] > 0).tolist()
+    r0, r1, c0, c1 = (v[1:].tolist() for v in (t.r0, t.r1, t.c0, t.c1))
+    return [(slice(r0[i], r1[i]), slice(c0[i], c1[i])) if present[i] else None for i in range(n)]
 
 
-def _relabel_boxes(
-    labels: NDArray[np.int32],
-) -> tuple[NDArray[np.int32], list[tuple[slice, ...]]]:
-    """:func:`_relabel` and the bounding box of each new label (index = label - 1)."""
-    n = int(labels.max())
+def _finish(labels: NDArray[np.int32], spec: GridSpec, *, min_px: float = 0.0) -> RoomSegmentation:
+    """The segmentation of a label image.
+
+    Labels under ``min_px`` cells are dropped and the rest renumbered ``1..K`` by the lower-left
+    corner of their bounding box (row, then column); areas, centroids, masks and adjacency come
+    from one :func:`_label_table`. ``labels`` is not modified.
+    """
+    n = int(labels.max()) if labels.size else 0
     if n == 0:
-        return labels, []
-    boxes = _label_boxes(labels, n)
-    present = [(b[0].start, b[1].start, i + 1) for i, b in enumerate(boxes) if b is not None]
-    present.sort()
+        return RoomSegmentation(labels=labels, spec=spec, rooms=(), adjacency=())
+    t = _label_table(labels, n)
+    old = np.flatnonzero(t.count >= max(min_px, 1.0))
+    old = old[old > 0]
+    old = old[np.lexsort((old, t.c0[old], t.r0[old]))]
     lut = np.zeros(n + 1, dtype=np.int32)
-    for new, (_, _, old) in enumerate(present, start=1):
-        lut[old] = new
-    new_boxes = [b for b in (boxes[old - 1] for _, _, old in present) if b is not None]
-    if len(present) == n and all(lut[i] == i for i in range(1, n + 1)):
-        return labels, new_boxes
-    out: NDArray[np.int32] = lut[labels]
-    return out, new_boxes
-
-
-def _regions(
-    labels: NDArray[np.int32],
-    spec: GridSpec,
-    boxes: Sequence[tuple[slice, ...] | None] | None = None,
-) -> tuple[RoomRegion, ...]:
-    n = int(labels.max())
-    if n == 0:
-        return ()
-    out = []
+    lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
+    if old.size != n or np.any(lut[1:] != np.arange(1, n + 1)):
+        labels = np.take(lut, labels)
     res = spec.resolution_m
     x0, y0 = spec.origin_xy
-    found: Sequence[tuple[slice, ...] | None] = _label_boxes(labels, n) if boxes is None else boxes
-    for i, box in enumerate(found):
-        if box is None:
-            continue
-        m = labels[box] == i + 1
-        # Centroid from the row and column counts (no index arrays).
-        per_row = np.count_nonzero(m, axis=1)
-        per_col = np.count_nonzero(m, axis=0)
-        size = int(per_row.sum())
-        mean_r = float(per_row @ np.arange(per_row.size)) / size
-        mean_c = float(per_col @ np.arange(per_col.size)) / size
-        out.append(
+    rooms = []
+    columns = (t.count, t.r0, t.r1, t.c0, t.c1, t.sum_r, t.sum_c)
+    for new, (size, r0, r1, c0, c1, sr, sc) in enumerate(
+        zip(*(v[old].tolist() for v in columns), strict=True), start=1
+    ):
+        box = (slice(r0, r1), slice(c0, c1))
+        rooms.append(
             RoomRegion(
-                label=i + 1,
+                label=new,
                 area_m2=size * spec.cell_area_m2,
                 centroid_xy=(
-                    float(x0 + (box[1].start + mean_c + 0.5) * res),
-                    float(y0 + (box[0].start + mean_r + 0.5) * res),
+                    float(x0 + (c0 + float(sc - c0 * size) / size + 0.5) * res),
+                    float(y0 + (r0 + float(sr - r0 * size) / size + 0.5) * res),
                 ),
-                mask=m,
-                mask_spec=_sub_spec(spec, (box[0], box[1])),
+                mask=labels[box] == new,
+                mask_spec=_sub_spec(spec, box),
             )
         )
-    return tuple(out)
-
-
-def _finish(
-    labels: NDArray[np.int32],
-    spec: GridSpec,
-    boxes: Sequence[tuple[slice, ...] | None] | None = None,
-) -> RoomSegmentation:
-    pairs = _touching_pairs(labels)
+    pa, pb = lut[t.pairs // (n + 1)], lut[t.pairs % (n + 1)]
+    both = (pa > 0) & (pb > 0)
+    adjacency = sorted(
+        zip(np.minimum(pa, pb)[both].tolist(), np.maximum(pa, pb)[both].tolist(), strict=True)
+    )
     return RoomSegmentation(
-        labels=labels,
-        spec=spec,
-        rooms=_regions(labels, spec, boxes),
-        adjacency=tuple(sorted(pairs)),
+        labels=labels, spec=spec, rooms=tuple(rooms), adjacency=tuple(adjacency)
     )
 
 
@@ -709,8 +777,8 @@ def _seed_and_flood(
     p: RoomParams,
     post: Callable[[NDArray[np.int32], NDArray[np.bool_], GridSpec], NDArray[np.int32]]
     | None = None,
-) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
-    """Watershed labels of ``space`` and its L1 distance.
+) -> NDArray[np.int32]:
+    """Watershed labels of ``space``.
 
     When ``seed_resolution_m`` is at least twice the map resolution, seeds and watershed are
     computed on that coarser grid (a coarse cell is free when all its cells are; the dilation
@@ -719,26 +787,36 @@ def _seed_and_flood(
     not hold (beside walls, in gaps narrower than a coarse cell) are flooded at full
     resolution. Boundaries move by at most one coarse cell.
     """
+    import cv2
+
     f = int(round(p.seed_resolution_m / spec.resolution_m))
     dist = _l1_distance(space)
     if f < 2:
-        seeds, _ = _seeds(space, spec, p)
+        seeds = _seeds(space, dist, spec, p)
         lab = _flood(seeds, dist, space)
-        return (post(lab, space, spec) if post is not None else lab), dist
+        return post(lab, space, spec) if post is not None else lab
     h, w = space.shape
     H, W = -(-h // f), -(-w // f)
     padded = np.zeros((H * f, W * f), dtype=bool)
     padded[:h, :w] = space
-    coarse = np.ascontiguousarray(padded.reshape(H, f, W, f).all(axis=(1, 3)))
+    coarse = padded[::f, ::f].copy()
+    for i in range(f):
+        for j in range(f):
+            if i or j:
+                coarse &= padded[i::f, j::f]
     cspec = GridSpec(origin_xy=spec.origin_xy, resolution_m=spec.resolution_m * f, shape=(H, W))
     cp = p.model_copy(update={"max_iterations": max(-(-p.max_iterations // f), 1)})
-    cseeds, cdist = _seeds(coarse, cspec, cp)
-    clab = _flood(cseeds, cdist, coarse)
+    cdist = _l1_distance(coarse)
+    clab = _flood(_seeds(coarse, cdist, cspec, cp), cdist, coarse)
     if post is not None:
         clab = post(clab, coarse, cspec)
-    init = np.repeat(np.repeat(clab, f, axis=0), f, axis=1)[:h, :w]
-    init = np.where(space, init, 0).astype(np.int32)
-    return _flood(init, dist, space), dist
+    # Upsample (nearest, an exact integer factor) into the flood's padded buffer, on the free
+    # cells only.
+    lab = np.zeros((h + 2, w + 2), dtype=np.int32)
+    up = cv2.resize(clab, (W * f, H * f), interpolation=cv2.INTER_NEAREST_EXACT)[:h, :w]
+    np.multiply(up, space, out=lab[1:-1, 1:-1])
+    todo = np.flatnonzero(space & (up == 0))
+    return _flood_padded(lab, dist, todo)
 
 
 def _flood(
@@ -752,20 +830,27 @@ def _flood(
     through ``space`` stay 0.
     """
     h, w = space.shape
-    W = w + 2
-    lab = np.zeros((h + 2, W), dtype=np.int32)
+    lab = np.zeros((h + 2, w + 2), dtype=np.int32)
     lab[1:-1, 1:-1] = seeds
+    return _flood_padded(lab, dist, np.flatnonzero(space & (seeds == 0)))
+
+
+def _flood_padded(
+    lab: NDArray[np.int32], dist: NDArray[np.float32], todo: NDArray[np.intp]
+) -> NDArray[np.int32]:
+    """:func:`_flood` on a label buffer padded by one 0 cell (filled in place; its inside is
+    returned), ``todo`` = flat indices (unpadded grid) of the cells to flood."""
+    W = lab.shape[1]
+    w = W - 2
+    out: NDArray[np.int32] = lab[1:-1, 1:-1]
+    if todo.size == 0:
+        return out
     flat = lab.ravel()
-    todo = np.zeros((h + 2, W), dtype=bool)
-    todo[1:-1, 1:-1] = space & (seeds == 0)
-    idx = np.flatnonzero(todo).astype(np.int32)
-    if idx.size == 0:
-        return seeds.copy()
-    dpad = np.zeros((h + 2, W), dtype=np.int32)
-    dpad[1:-1, 1:-1] = dist
-    key = dpad.ravel()[idx]
+    key = dist.ravel()[todo].astype(np.int32)
+    idx = (todo + 2 * (todo // w) + W + 1).astype(np.int32)  # the same cells in ``lab``
     top = int(key.max())
     depth = (top - key).astype(np.uint16)
+    # Within a level the sweeps are synchronous, so the order of its cells does not matter.
     idx = idx[np.argsort(depth, kind="stable")]
     ends = np.cumsum(np.bincount(depth, minlength=top + 1)).tolist()
     start = 0
@@ -789,7 +874,6 @@ def _flood(
             flat[cand[got]] = m[got]
             cand = cand[~got]
         pending = cand
-    out: NDArray[np.int32] = np.ascontiguousarray(lab[1:-1, 1:-1])
     return out
 
 
@@ -930,9 +1014,9 @@ def _segment_labels(
     p: RoomParams,
     thin: NDArray[np.bool_] | None = None,
     *,
-    relabel: bool = True,
     occupancy: bool = False,
 ) -> NDArray[np.int32]:
+    """Watershed labels (not renumbered; :func:`_finish` does that) of ``scene & ~wall``."""
     labels = np.zeros(spec.shape, dtype=np.int32)
     space = scene & ~wall
     box = _bbox(space, 1)
@@ -949,7 +1033,7 @@ def _segment_labels(
             lab = _merge_dynamics(lab, sp, gs, p.merge_saddle_ratio)
         return lab
 
-    flooded, _ = _seed_and_flood(sub_space, sub_spec, p, merges)
+    flooded = _seed_and_flood(sub_space, sub_spec, p, merges)
     if not flooded.any():
         return labels
     if thin is not None:
@@ -959,7 +1043,7 @@ def _segment_labels(
     if not occupancy and p.merge_ratio > 0:
         flooded = _merge_open(flooded, sub_space, p.merge_ratio)
     labels[box] = flooded
-    return _relabel(labels) if relabel else labels
+    return labels
 
 
 def segment_rooms(
@@ -1046,12 +1130,10 @@ def segment_occupancy(
         _area_px(p.fill_unknown_max_area_m2, spec),
         p.fill_unknown_max_side_m / spec.resolution_m,
     )
-    space = fr | speckle | dropout
-    labels = _segment_labels(wall, space, spec, p, thin, relabel=False, occupancy=True)
-    labels = _drop_small(
-        np.where(fr, labels, 0).astype(np.int32), _area_px(p.min_room_area_m2, spec)
-    )
-    return _finish(_relabel(labels), spec)
+    passable = speckle | dropout
+    labels = _segment_labels(wall, fr | passable, spec, p, thin, occupancy=True)
+    labels[passable] = 0
+    return _finish(labels, spec, min_px=_area_px(p.min_room_area_m2, spec))
 
 
 def _free_pockets(
@@ -1066,39 +1148,27 @@ def _free_pockets(
 
     if max_px < 1 or not unknown.any():
         return np.zeros_like(unknown)
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(unknown.view(np.uint8), connectivity=4)
+    _n, lab, stats = _components(unknown, connectivity=4)
     x, y, w, h = (stats[:, i] for i in range(4))
-    ok = (stats[:, cv2.CC_STAT_AREA] <= max_px) & (np.maximum(w, h) <= max_side)
+    ok = (stats[:, 4] <= max_px) & (np.maximum(w, h) <= max_side)
     ok[0] = False
     ok &= (x > 0) & (y > 0) & (x + w < unknown.shape[1]) & (y + h < unknown.shape[0])
     if not ok.any():
         return np.zeros_like(unknown)
-    cand = ok[lab]
-    ring = cv2.dilate(cand.view(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & ~cand
-    bad = np.zeros(n, dtype=bool)
+    # Work in the candidates' bounding box, grown by 2 cells so that their rings are inside.
+    win = (
+        slice(max(int(y[ok].min()) - 2, 0), int((y + h)[ok].max()) + 2),
+        slice(max(int(x[ok].min()) - 2, 0), int((x + w)[ok].max()) + 2),
+    )
+    lab_w = lab[win]
+    cand = np.take(ok, lab_w)
     # A pocket touching anything but free space (a wall, other unknown) is not a dropout.
-    touch = ring & ~free
-    if touch.any():
-        near = cv2.dilate(touch.view(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & cand
-        bad[np.unique(lab[near])] = True
-    ok &= ~bad
-    out: NDArray[np.bool_] = ok[lab]
-    return out
-
-
-def _drop_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
-    """Zero the labels with fewer than ``min_px`` cells (left after masking to the free cells)."""
-    n = int(labels.max())
-    if n == 0 or min_px < 1:
-        return labels
-    counts = np.bincount(labels.ravel(), minlength=n + 1)
-    small = (counts > 0) & (counts < min_px)
-    small[0] = False
-    if not small.any():
-        return labels
-    lut = np.arange(n + 1, dtype=np.int32)
-    lut[small] = 0
-    out: NDArray[np.int32] = lut[labels]
+    other = ~cand & ~free[win]
+    near = cv2.dilate(other.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & cand
+    if near.any():
+        ok[np.unique(lab_w[near])] = False
+    out = np.zeros_like(unknown)
+    out[win] = np.take(ok, lab_w)
     return out
 
 
