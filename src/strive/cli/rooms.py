@@ -128,6 +128,19 @@ def rooms_json(seg: Any, *, source: str, image_shape: tuple[int, int]) -> dict[s
     }
 
 
+def _json_text(doc: dict[str, Any]) -> str:
+    """``doc`` as JSON text, one line per key and one per room (``json.dumps`` with ``indent``
+    falls back to the pure-Python encoder, several times slower on a floor's polygons)."""
+    lines = []
+    for key, value in doc.items():
+        if key == "rooms" and value:
+            body = ",\n  ".join(json.dumps(r) for r in value)
+            lines.append(f' "rooms": [\n  {body}\n ]')
+        else:
+            lines.append(f" {json.dumps(key)}: {json.dumps(value)}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
+
+
 def output_names(maps: list[str]) -> list[str]:
     """Subfolder names for several maps: the file stem, prefixed by parent folder names until
     all names are unique (``g4s_y2-derived_map``).
@@ -209,7 +222,7 @@ def run(args: argparse.Namespace) -> int:
         doc = rooms_json(seg, source=str(m), image_shape=grid.spec.shape)
         with staged_output(dest) as tmp:
             save_label_png(tmp / "rooms.png", seg.labels)
-            (tmp / "rooms.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+            (tmp / "rooms.json").write_text(_json_text(doc), encoding="utf-8")
             save_overlay_png(tmp / "rooms-overlay.png", grid, seg.labels)
         area = sum(r.area_m2 for r in seg.rooms)
         if bar.tty and bar.done < bar.total:

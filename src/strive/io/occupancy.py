@@ -470,27 +470,27 @@ def render_overlay(grid: OccupancyGrid, labels: ArrayLike) -> NDArray[np.uint8]:
     per label and room borders are drawn darker.
     """
     lab = check_array(labels, "labels", shape=grid.spec.shape, dtype=np.int64)
-    base = np.full(grid.spec.shape, 205, dtype=np.uint8)
-    base[grid.free] = 255
-    base[grid.occupied] = 0
     n = int(lab.max()) if lab.size else 0
-    if n == 0:
-        img = np.repeat(base[:, :, None], 3, axis=2)
-    else:
+    lab = np.maximum(lab, 0, dtype=np.int32 if n < 2**28 else np.int64)
+    # One colour per (label, state) with state 0 occupied, 1 unknown, 2 free, 3 room border:
+    # the picture is one table lookup. Label 0 (no room) shows the grey level itself.
+    state = np.ones(grid.spec.shape, dtype=lab.dtype)
+    state[grid.free] = 2
+    state[grid.occupied] = 0
+    greys = np.array([0.0, 205.0, 255.0])
+    table = np.zeros((n + 1, 4, 3), dtype=np.uint8)
+    table[0, :3] = greys[:, None].astype(np.uint8)
+    if n:
         pal = _palette(n).astype(np.float64)
-        # Colour of a room cell by (label, grey level of the cell): one lookup, no float image.
-        greys = np.array([0.0, 205.0, 255.0])
-        tint = (0.45 * greys[None, :, None] + 0.55 * pal[:, None, :]).astype(np.uint8)
-        grey_idx = np.where(base == 255, 2, np.where(base == 205, 1, 0))
-        lut_lab = np.where(lab > 0, lab, 0)
-        img = tint[lut_lab, grey_idx]
+        table[1:, :3] = (0.45 * greys[None, :, None] + 0.55 * pal[1:, None, :]).astype(np.uint8)
+        table[1:, 3] = (pal[1:] * 0.5).astype(np.uint8)
         room = lab > 0
-        img[~room] = base[~room, None]
         edge = np.zeros(lab.shape, dtype=bool)
         edge[:, 1:] |= (lab[:, 1:] != lab[:, :-1]) & room[:, 1:] & room[:, :-1]
         edge[1:, :] |= (lab[1:, :] != lab[:-1, :]) & room[1:, :] & room[:-1, :]
-        img[edge] = (pal[lab[edge]] * 0.5).astype(np.uint8)
-    out: NDArray[np.uint8] = np.ascontiguousarray(img[::-1])
+        state[edge] = 3
+    code = lab * 4 + state
+    out: NDArray[np.uint8] = np.take(table.reshape(-1, 3), code[::-1], axis=0)
     return out
 
 

@@ -332,6 +332,16 @@ def _fill_small_holes(known: NDArray[np.bool_], max_px: float) -> NDArray[np.boo
     return filled
 
 
+def _unique(values: NDArray[Any]) -> NDArray[Any]:
+    """The sorted distinct values of a 1-D array. (``np.unique`` without its other options
+    imports ``numpy.ma``, a twentieth of a second of a ``strive rooms`` process.)"""
+    v = np.sort(values)
+    keep = np.ones(v.size, dtype=bool)
+    np.not_equal(v[1:], v[:-1], out=keep[1:])
+    out: NDArray[Any] = v[keep]
+    return out
+
+
 def _bbox(mask: NDArray[np.bool_], pad: int) -> tuple[slice, slice] | None:
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
@@ -650,8 +660,9 @@ class _LabelTable:
     pairs: NDArray[np.int64]
 
 
-def _label_table(labels: NDArray[np.int32], n: int) -> _LabelTable:
-    """:class:`_LabelTable` of a label image with labels ``0..n``, from its runs."""
+def _label_table(labels: NDArray[np.int32], n: int, *, pairs: bool = True) -> _LabelTable:
+    """:class:`_LabelTable` of a label image with labels ``0..n``, from its runs (``pairs``
+    left empty unless asked for)."""
     h, w = labels.shape
     lab, row, c0, c1 = _runs(labels)
     length = c1 - c0
@@ -669,7 +680,31 @@ def _label_table(labels: NDArray[np.int32], n: int) -> _LabelTable:
     np.maximum.at(r1, lab, row + 1)
     np.minimum.at(b0, lab, c0)
     np.maximum.at(b1, lab, c1)
-    # Touching runs. In one row: consecutive runs that meet (maximal runs of different labels).
+    codes = np.zeros(0, dtype=np.int64)
+    if pairs:
+        codes = _run_pairs(lab, row, c0, c1, n, w)
+    return _LabelTable(
+        count=total(length),
+        r0=r0,
+        r1=r1,
+        c0=b0,
+        c1=b1,
+        sum_r=total(length * row),
+        sum_c=total((c0 + c1 - 1) * length // 2),
+        pairs=codes,
+    )
+
+
+def _run_pairs(
+    lab: NDArray[np.int32],
+    row: NDArray[np.intp],
+    c0: NDArray[np.intp],
+    c1: NDArray[np.intp],
+    n: int,
+    w: int,
+) -> NDArray[np.int64]:
+    """Codes ``a * (n + 1) + b``, ``a < b``, of the labels of touching runs (8-neighbourhood)."""
+    # In one row: consecutive runs that meet (maximal runs, so of different labels).
     meet = (row[1:] == row[:-1]) & (c1[:-1] == c0[1:])
     pa, pb = [lab[:-1][meet]], [lab[1:][meet]]
     # In the next row: runs [a0, a1) and [b0, b1) are 8-adjacent iff b0 <= a1 and b1 >= a0.
@@ -689,22 +724,12 @@ def _label_table(labels: NDArray[np.int32], n: int) -> _LabelTable:
     b = np.concatenate(pb).astype(np.int64)
     diff = a != b
     a, b = a[diff], b[diff]
-    pairs = np.unique(np.minimum(a, b) * (n + 1) + np.maximum(a, b))
-    return _LabelTable(
-        count=total(length),
-        r0=r0,
-        r1=r1,
-        c0=b0,
-        c1=b1,
-        sum_r=total(length * row),
-        sum_c=total((c0 + c1 - 1) * length // 2),
-        pairs=pairs,
-    )
+    return _unique(np.minimum(a, b) * (n + 1) + np.maximum(a, b))
 
 
 def _label_boxes(labels: NDArray[np.int32], n: int) -> list[tuple[slice, slice] | None]:
     """Bounding box of each label ``1..n`` (index ``label - 1``; None when absent)."""
-    t = _label_table(labels, n)
+    t = _label_table(labels, n, pairs=False)
     present = (t.count[1:] > 0).tolist()
     r0, r1, c0, c1 = (v[1:].tolist() for v in (t.r0, t.r1, t.c0, t.c1))
     return [(slice(r0[i], r1[i]), slice(c0[i], c1[i])) if present[i] else None for i in range(n)]
@@ -1166,7 +1191,7 @@ def _free_pockets(
     other = ~cand & ~free[win]
     near = cv2.dilate(other.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool) & cand
     if near.any():
-        ok[np.unique(lab_w[near])] = False
+        ok[lab_w[near]] = False
     out = np.zeros_like(unknown)
     out[win] = np.take(ok, lab_w)
     return out
