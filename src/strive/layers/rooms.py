@@ -872,31 +872,35 @@ def _flood_padded(
         return out
     flat = lab.ravel()
     key = dist.ravel()[todo].astype(np.int32)
-    idx = (todo + 2 * (todo // w) + W + 1).astype(np.int32)  # the same cells in ``lab``
+    # A cell is kept as its index in ``lab`` minus W + 1, so that its four neighbours are the
+    # same index into four views of ``lab``: no index arithmetic in the sweeps.
+    idx = todo + 2 * (todo // w)
     top = int(key.max())
     depth = (top - key).astype(np.uint16)
     # Within a level the sweeps are synchronous, so the order of its cells does not matter.
     idx = idx[np.argsort(depth, kind="stable")]
     ends = np.cumsum(np.bincount(depth, minlength=top + 1)).tolist()
+    up, left, right, down = flat[1:], flat[W:], flat[W + 2 :], flat[2 * W + 1 :]
+    home = flat[W + 1 :]
     start = 0
-    pending = np.empty(0, dtype=np.int32)
+    pending = idx[:0]
     for end in ends:
         cand = np.concatenate([pending, idx[start:end]]) if pending.size else idx[start:end]
         start = end
         while cand.size:
-            m = np.maximum(
-                np.maximum(flat[cand - 1], flat[cand + 1]),
-                np.maximum(flat[cand - W], flat[cand + W]),
-            )
+            m = np.take(up, cand)
+            np.maximum(m, np.take(left, cand), out=m)
+            np.maximum(m, np.take(right, cand), out=m)
+            np.maximum(m, np.take(down, cand), out=m)
             got = m > 0
             n_got = int(np.count_nonzero(got))
             if n_got == 0:
                 break
             if n_got == cand.size:
-                flat[cand] = m
+                home[cand] = m
                 cand = cand[:0]
                 break
-            flat[cand[got]] = m[got]
+            home[cand[got]] = m[got]
             cand = cand[~got]
         pending = cand
     return out
