@@ -606,6 +606,9 @@ def perturb(
 ) -> SyntheticFloor:
     """A perturbed copy of ``floor``.
 
+    Furniture, ragged outlines, speckle, the unexplored part and the rotation are applied in
+    that order; the ground truth keeps only the pixels that are still free.
+
     Parameters
     ----------
     speckle : float

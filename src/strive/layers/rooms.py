@@ -46,7 +46,6 @@ synthetic floors and agent-built maps.
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -79,8 +78,6 @@ __all__ = [
     "segment_rooms",
     "wall_mask_from_evidence",
 ]
-
-logger = logging.getLogger(__name__)
 
 #: The two kinds of frontier cluster (paper §"Explore in Room with Early Stop").
 FrontierKind = Literal["true", "inner"]
@@ -946,21 +943,27 @@ def _door_like(
     return (wall[0] and jamb[1]) or (wall[1] and jamb[0])
 
 
-def _door_pairs(
+def _merge_furniture(
     labels: NDArray[np.int32],
     space: NDArray[np.bool_],
     thin: NDArray[np.bool_],
     spec: GridSpec,
     run_m: float,
-) -> tuple[dict[tuple[int, int], bool], int]:
-    """For every touching pair ``(a, b)``, ``a < b``: whether most of its border is door-like.
+) -> NDArray[np.int32]:
+    """Merge neighbours whose shared border is mostly not a gap in a wall line.
 
-    The border is cut into pieces (8-connected); each piece of at least 4 cells is tested with
-    :func:`_door_like`. Returns the pair map and ``n = labels.max()``.
+    On occupancy maps furniture is occupied like walls, so the erosion can split a furnished
+    room at the gaps between furniture and between furniture and walls. Such a border ends on
+    furniture or meets a wall at an angle; a doorway's border continues a wall line at both
+    ends (:func:`_door_like`). The border of each touching pair is cut into pieces
+    (8-connected); each piece of at least 4 cells is tested with :func:`_door_like`, and pairs
+    whose border is mostly not door-like are merged.
     """
     import cv2
 
     n = int(labels.max())
+    if n < 2:
+        return labels
     k3 = np.ones((3, 3), np.uint8)
     blocked = ~space
     run = max(int(round(run_m / spec.resolution_m)), 2)
@@ -976,17 +979,14 @@ def _door_pairs(
         key = np.minimum(a, b) * (n + 1) + np.maximum(a, b)
         keys_l += [key, key]
         pts_l += [np.stack([rr, cc], 1), np.stack([rr + dr, cc + dc], 1)]
-    out: dict[tuple[int, int], bool] = {}
-    if not keys_l:
-        return out, n
     keys = np.concatenate(keys_l)
     pts_all = np.concatenate(pts_l)
-    if keys.size == 0:
-        return out, n
     order = np.argsort(keys, kind="stable")
     keys, pts_all = keys[order], pts_all[order]
     uniq, first = np.unique(keys, return_index=True)
     bounds = [*first.tolist(), len(keys)]
+    sets = _UnionFind(n)
+    parent, find = sets.parent, sets.find
     for j, code in enumerate(uniq.tolist()):
         pts = np.unique(pts_all[bounds[j] : bounds[j + 1]], axis=0)
         r0, c0 = pts.min(axis=0)
@@ -1004,35 +1004,10 @@ def _door_pairs(
                 door += len(piece)
             else:
                 other += len(piece)
-        out[(code // (n + 1), code % (n + 1))] = not other > door
-    return out, n
-
-
-def _merge_furniture(
-    labels: NDArray[np.int32],
-    space: NDArray[np.bool_],
-    thin: NDArray[np.bool_],
-    spec: GridSpec,
-    run_m: float,
-) -> NDArray[np.int32]:
-    """Merge neighbours whose shared border is mostly not a gap in a wall line.
-
-    On occupancy maps furniture is occupied like walls, so the erosion can split a furnished
-    room at the gaps between furniture and between furniture and walls. Such a border ends on
-    furniture or meets a wall at an angle; a doorway's border continues a wall line at both
-    ends (:func:`_door_like`). Pairs whose contact is mostly not door-like are merged.
-    """
-    if int(labels.max()) < 2:
-        return labels
-    doors, n = _door_pairs(labels, space, thin, spec, run_m)
-    sets = _UnionFind(n)
-    parent, find = sets.parent, sets.find
-
-    for (x, y), is_door in doors.items():
-        if not is_door:
-            a, b = find(x), find(y)
-            if a != b:
-                parent[max(a, b)] = min(a, b)
+        if other > door:  # mostly not door-like: one room
+            x, y = find(code // (n + 1)), find(code % (n + 1))
+            if x != y:
+                parent[max(x, y)] = min(x, y)
     return sets.relabel(labels)
 
 
@@ -1312,7 +1287,7 @@ def segment_map_arrays(
     wall = wall_mask_from_evidence(wall_evidence, spec, params=p)
     scene = obs | fr
     scene = scene | _fill_small_holes(scene | wall, _area_px(p.fill_unknown_max_area_m2, spec))
-    return _finish(_segment_labels(wall, scene, spec, p), spec)
+    return segment_rooms(wall, scene, spec, params=p)
 
 
 # --------------------------------------------------------------------------- frontiers
