@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from strive.core.errors import FileFormatError, InputError
+from strive.core.grid import GridSpec
 from strive.io.occupancy import (
+    OccupancyGrid,
     classify_pixels,
     load_occupancy_map,
     parse_map_yaml,
@@ -194,3 +196,27 @@ def test_overlay(tmp_path: Path) -> None:
     assert (pic[0] == 0).all()  # occupied top row is black
     assert (pic[1] == 205).all()  # unknown grey
     assert not (pic[2, 0] == 255).all()  # tinted room cell
+
+
+def test_overlay_colours_follow_label_and_cell_state() -> None:
+    # Row 0 (the top of the picture is the largest y) occupied; rows 1-2: rooms 1 and 2 on free
+    # cells, then one unknown column. Room cell = 0.45 * grey + 0.55 * palette colour (BGR),
+    # room border (a cell whose left or lower neighbour is another room) = 0.5 * palette.
+    occ = np.zeros((3, 5), bool)
+    occ[0, :] = True
+    free = np.zeros((3, 5), bool)
+    free[1:, :4] = True
+    spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(3, 5))
+    grid = OccupancyGrid(occupied=occ, free=free, unknown=~(occ | free), spec=spec)
+    labels = np.zeros((3, 5), np.int32)
+    labels[1:, :2] = 1
+    labels[1:, 2:4] = 2
+    pic = render_overlay(grid, labels)[::-1]  # back to strive rows
+    room1, border2, room2, unknown = [247, 195, 174], [54, 121, 93], [174, 247, 217], [205] * 3
+    assert pic[0].tolist() == [[0, 0, 0]] * 5
+    assert pic[1].tolist() == pic[2].tolist() == [room1, room1, border2, room2, unknown]
+    # Labels <= 0 are not rooms; the picture does not depend on the label dtype.
+    assert np.array_equal(
+        render_overlay(grid, np.where(labels, labels, -1)),
+        render_overlay(grid, np.where(labels, labels, 0).astype(np.int64)),
+    )

@@ -15,6 +15,7 @@ import hashlib
 from collections.abc import Callable
 from typing import Any
 
+import cv2
 import numpy as np
 import pytest
 
@@ -22,6 +23,7 @@ from strive.bench.rooms import make_floor
 from strive.layers.rooms import (
     RoomParams,
     RoomSegmentation,
+    _components,
     _label_table,
     segment_map_arrays,
     segment_occupancy,
@@ -120,6 +122,24 @@ def test_label_table_matches_brute_force() -> None:
                     cc.max() + 1,
                 )
                 assert (t.sum_r[i], t.sum_c[i]) == (rr.sum(), cc.sum())
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_components_pick_16_bit_labels_only_when_they_fit(connectivity: int) -> None:
+    rng = np.random.default_rng(1)
+    blobs = rng.random((300, 400)) < 0.3
+    # Isolated cells on every other row and column: 90 000 components, more than 16 bits hold.
+    dots = np.zeros((600, 600), dtype=bool)
+    dots[::2, ::2] = True
+    for mask, bits in ((blobs, np.uint16), (dots, np.int32)):
+        n, lab, stats = _components(mask, connectivity=connectivity)
+        n32, lab32, stats32, _ = cv2.connectedComponentsWithStats(
+            mask.view(np.uint8), connectivity=connectivity
+        )
+        assert lab.dtype == bits
+        assert n == n32
+        assert np.array_equal(lab.astype(np.int64), lab32)
+        assert np.array_equal(stats, stats32)
 
 
 if __name__ == "__main__":  # regenerate the digests
