@@ -7,6 +7,8 @@ import signal
 import sys
 from typing import Any
 
+from strive.core.defaults import SUCCESS_DISTANCE_M
+
 __all__ = ["add_parser", "run"]
 
 
@@ -68,10 +70,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--success-distance",
         type=float,
-        default=1.0,
+        default=SUCCESS_DISTANCE_M,
         metavar="M",
-        help="success radius around the target in metres (default 1.0); SPL's shortest path "
-        "is measured to it",
+        help=f"success radius around the target in metres (default {SUCCESS_DISTANCE_M}); SPL's "
+        "shortest path is measured to it",
     )
     p.add_argument(
         "--workers", type=int, default=1, metavar="K", help="parallel worker processes (default 1)"

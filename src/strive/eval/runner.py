@@ -32,6 +32,7 @@ from typing import Any, Literal
 import numpy as np
 
 from strive.core.checks import check_int, check_option, check_positive
+from strive.core.defaults import SUCCESS_DISTANCE_M
 from strive.core.errors import ConfigurationError, FileFormatError, InputError
 from strive.core.graph import atomic_write_text
 from strive.core.split import StatisticsInfo
@@ -280,7 +281,7 @@ class EvalConfig:
     model: str | None = None
     base_url: str | None = None
     max_steps: int = 500
-    success_distance_m: float = 1.0
+    success_distance_m: float = SUCCESS_DISTANCE_M
     vlm_factory: VLMFactory | None = field(default=None, compare=False, repr=False)
     statistics: StatisticsInfo | None = field(default=None, compare=False, repr=False)
 

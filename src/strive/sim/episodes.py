@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from strive.core.checks import check_array, check_instance, check_int, check_option, check_positive
+from strive.core.defaults import SUCCESS_DISTANCE_M
 from strive.core.errors import FileFormatError, InputError, InputTypeError
 from strive.geometry.grid import cell_to_world
 from strive.sim.house import House, SimObject
@@ -192,7 +193,8 @@ class Episode(BaseModel):
     goal_instance_ids : list of int
         ``SimObject.instance_id`` of every instance of the category.
     success_distance_m : float
-        The success radius used for the goal region.
+        The success radius used for the goal region (default
+        :data:`strive.core.defaults.SUCCESS_DISTANCE_M`).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -205,7 +207,7 @@ class Episode(BaseModel):
     info: dict[str, float]
     house_index: int | None = None
     goal_instance_ids: tuple[int, ...] = ()
-    success_distance_m: float = Field(default=1.0, gt=0)
+    success_distance_m: float = Field(default=SUCCESS_DISTANCE_M, gt=0)
 
     @property
     def start_xy_yaw(self) -> tuple[float, float, float]:
@@ -242,7 +244,8 @@ class GoalOracle:
     category : str
         An HM3D category.
     success_distance_m : float
-        Radius around each instance footprint (2-D Euclidean).
+        Radius around each instance footprint (2-D Euclidean; default
+        :data:`strive.core.defaults.SUCCESS_DISTANCE_M`).
     snap_distance_m : float
         A query point off the traversable grid is moved to the nearest traversable cell within
         this distance (else it is unreachable).
@@ -254,7 +257,7 @@ class GoalOracle:
         gt_map: GroundTruthMap,
         *,
         category: str,
-        success_distance_m: float = 1.0,
+        success_distance_m: float = SUCCESS_DISTANCE_M,
         snap_distance_m: float = 0.5,
     ) -> None:
         check_instance(gt_map, "gt_map", GroundTruthMap)
@@ -334,7 +337,7 @@ def generate_episodes(
     rng: np.random.Generator,
     per_category: int = 1,
     gt_map: GroundTruthMap | None = None,
-    success_distance_m: float = 1.0,
+    success_distance_m: float = SUCCESS_DISTANCE_M,
     min_start_distance_m: float = 1.0,
     house_index: int | None = None,
     scene_id: str | None = None,
@@ -353,7 +356,7 @@ def generate_episodes(
     gt_map : GroundTruthMap, optional
         Precomputed ground-truth map (default: :func:`ground_truth_map` of ``house``).
     success_distance_m : float
-        Goal-region radius.
+        Goal-region radius (default :data:`strive.core.defaults.SUCCESS_DISTANCE_M`).
     min_start_distance_m : float
         Smallest geodesic start distance.
     house_index : int, optional

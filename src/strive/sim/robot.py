@@ -46,6 +46,7 @@ from strive.core.checks import (
     check_option,
     check_positive,
 )
+from strive.core.defaults import CAMERA_HEIGHT_M
 from strive.core.errors import InputError, InputTypeError
 from strive.core.observation import Observation
 from strive.core.pose import Pose3D
@@ -129,7 +130,8 @@ class SimRobot:
     intrinsics : CameraIntrinsics, optional
         Defaults to 640×480, HFOV 79°.
     camera_height_m, forward_step_m, turn_step_rad, agent_radius_m : float
-        Camera height, step length, turn angle and agent radius.
+        Camera height (default :data:`strive.core.defaults.CAMERA_HEIGHT_M`), step length, turn
+        angle and agent radius.
     actuation_noise : ActuationNoise, optional
         Perturb actions (needs ``rng``).
     rng : numpy.random.Generator, optional
@@ -149,7 +151,7 @@ class SimRobot:
         start_xy: tuple[float, float],
         start_yaw_rad: float,
         intrinsics: CameraIntrinsics | None = None,
-        camera_height_m: float = 0.88,
+        camera_height_m: float = CAMERA_HEIGHT_M,
         forward_step_m: float = 0.25,
         turn_step_rad: float = math.radians(30.0),
         agent_radius_m: float = 0.18,
