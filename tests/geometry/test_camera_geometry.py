@@ -98,7 +98,8 @@ def test_centre_pixel_inline_values() -> None:
     np.testing.assert_allclose(pts[1], [1.0 - 2.0, 2.0, 2.0], atol=1e-12)
 
 
-INVALID = [np.nan, np.inf, -np.inf, 0.0, -1.0, 0.49, 5.01, 1e9]
+# float32-representable values (hypothesis rejects elements the array dtype would round)
+INVALID = [float(np.float32(v)) for v in (np.nan, np.inf, -np.inf, 0.0, -1.0, 0.49, 5.01, 1e9)]
 
 
 SMALL = CameraIntrinsics.from_hfov(width=8, height=6)
