@@ -12,6 +12,7 @@ from strive.geometry.camera import (
     pixels_to_points,
     project_camera_points,
     project_points,
+    split_heading,
     valid_depth_mask,
     visible_box,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "project_camera_points",
     "project_points",
     "resample_to_grid",
+    "split_heading",
     "valid_depth_mask",
     "visible_box",
     "world_to_cell",

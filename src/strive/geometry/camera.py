@@ -20,6 +20,7 @@ memory traffic; float32 keeps millimetre precision over the 5 m depth range).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,7 @@ __all__ = [
     "pixels_to_points",
     "project_camera_points",
     "project_points",
+    "split_heading",
     "valid_depth_mask",
     "visible_box",
 ]
@@ -109,6 +111,45 @@ def camera_rays(
     x, y = pixel_rays(intrinsics, stride=stride, dtype=dtype)
     xx, yy = np.meshgrid(x, y)
     return np.stack([xx.ravel(), yy.ravel(), np.ones(xx.size, dtype=x.dtype)])
+
+
+def split_heading(rotation: ArrayLike) -> tuple[float, NDArray[np.float64]]:
+    """Split a ``camera2world`` rotation into a heading about the world z axis and a tilt.
+
+    ``rotation = Rz(heading_rad) @ tilt``, where ``heading_rad`` is the azimuth of the optical
+    axis (0 when the camera looks straight up or down). The tilt is therefore the same for
+    every heading of a camera on a planar base, so per-pixel quantities that depend only on
+    it (ray elevation, horizontal extent, azimuth relative to the heading) can be computed
+    once and reused while the robot turns and drives.
+
+    Parameters
+    ----------
+    rotation : array_like, shape (3, 3)
+        Rotation matrix, optical frame to world.
+
+    Returns
+    -------
+    heading_rad : float
+        In ``(−π, π]``.
+    tilt : ndarray of float64, shape (3, 3)
+        ``Rz(−heading_rad) @ rotation``; its optical axis lies in the x–z plane, x ≥ 0.
+
+    >>> import math
+    >>> from strive.core import Pose3D
+    >>> r = Pose3D.camera_from_base(1.0, 2.0, 0.5, pitch_rad=0.2).rotation
+    >>> heading, tilt = split_heading(r)
+    >>> round(heading, 6)
+    0.5
+    >>> level = Pose3D.camera_from_base(0.0, 0.0, 0.0, pitch_rad=0.2).rotation
+    >>> bool(np.allclose(tilt, level))
+    True
+    """
+    r = check_array(rotation, "rotation", shape=(3, 3), dtype=np.float64, finite=True)
+    ax, ay = float(r[0, 2]), float(r[1, 2])
+    heading = math.atan2(ay, ax) if math.hypot(ax, ay) > 1e-9 else 0.0
+    c, s = math.cos(heading), math.sin(heading)
+    unyaw = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    return heading, unyaw @ r
 
 
 def project_camera_points(

@@ -26,11 +26,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from strive.core.camera import CameraIntrinsics
 from strive.core.checks import check_instance, check_positive
 from strive.core.errors import InputTypeError
 from strive.core.grid import GridSpec
 from strive.core.observation import Observation
-from strive.geometry.camera import camera_rays
+from strive.geometry.camera import camera_rays, pixel_rays, split_heading
 from strive.mapping.config import MapConfig
 from strive.mapping.frontiers import FrontierCluster, frontier_clusters, frontier_mask
 
@@ -61,18 +62,73 @@ class MapUpdate:
     window: tuple[int, int, int, int]
 
 
+class _TiltRays:
+    """Per-pixel ray geometry of one camera tilt, shared by every heading.
+
+    A frame's rotation splits into a heading about the world z axis and a tilt
+    (:func:`strive.geometry.split_heading`). Everything here depends on the tilt only, so it is
+    computed once in float64 (stored as float32) and reused while the robot turns and drives;
+    per frame the map only rotates the horizontal direction by the heading.
+
+    Attributes
+    ----------
+    qx, qy, qz : ndarray of float32, shape (P,)
+        World direction of each pixel's optical ray ``(x, y, 1)`` in the heading frame
+        (x along the heading, z up): a pixel's point is ``camera + depth · R_z(heading) q``.
+    horizontal : ndarray of float32, shape (P,)
+        ``hypot(qx, qy)``: horizontal range per metre of depth.
+    azimuth_bins : ndarray of float32, shape (P,)
+        ``(atan2(qy, qx) + π) / bin_w``: azimuth relative to the heading, in carving bins.
+    columns : bool
+        Every image column has one azimuth and one horizontal factor (a level camera, no
+        roll or pitch): free space is then carved from per-column extremes.
+    """
+
+    def __init__(
+        self,
+        intrinsics: CameraIntrinsics,
+        stride: int,
+        tilt: NDArray[np.float64],
+        bin_w: float,
+    ) -> None:
+        rays = camera_rays(intrinsics, stride=stride)  # (3, P) float64
+        q = tilt @ rays
+        horizontal = np.hypot(q[0], q[1])
+        azimuth = np.arctan2(q[1], q[0])
+        self.qx = q[0].astype(np.float32)
+        self.qy = q[1].astype(np.float32)
+        self.qz = q[2].astype(np.float32)
+        w = len(pixel_rays(intrinsics, stride=stride)[0])
+        grid_az = azimuth.reshape(-1, w)
+        grid_h = horizontal.reshape(-1, w)
+        # a level camera: the azimuth and horizontal factor of a pixel depend on its column only
+        # (up to float64 rounding, far below the float32 the points are computed in)
+        self.columns = bool(
+            np.all(np.abs(grid_az - grid_az[0]) < 1e-9)
+            and np.all(np.abs(grid_h - grid_h[0]) < 1e-9)
+        )
+        self.horizontal = horizontal.astype(np.float32)
+        self.azimuth_bins = ((azimuth + math.pi) / bin_w).astype(np.float32)
+        self.column_horizontal = grid_h[0].astype(np.float32)
+        self.column_azimuth_bins = ((grid_az[0] + math.pi) / bin_w).astype(np.float32)
+
+
 class _RayCache:
-    """Per-intrinsics unit rays in the optical frame, (3, H*W)."""
+    """The :class:`_TiltRays` of the last (intrinsics, stride, tilt) seen."""
 
     def __init__(self) -> None:
         self.key: tuple[Any, ...] | None = None
-        self.rays: NDArray[np.float32] = np.zeros((3, 0), np.float32)
+        self.rays: _TiltRays | None = None
 
-    def get(self, obs: Observation, stride: int) -> NDArray[np.float32]:
-        k = obs.intrinsics
-        key = (k.width, k.height, k.fx, k.fy, k.cx, k.cy, stride)
-        if key != self.key:
-            self.rays = camera_rays(k, stride=stride, dtype=np.float32)
+    def get(
+        self, intrinsics: CameraIntrinsics, stride: int, tilt: NDArray[np.float64], bin_w: float
+    ) -> _TiltRays:
+        k = intrinsics
+        # tilts equal to 1e-9 share the entry: the difference is far below float32 precision
+        tilt_key = (np.round(tilt, 9) + 0.0).tobytes()
+        key = (k.width, k.height, k.fx, k.fy, k.cx, k.cy, stride, bin_w, tilt_key)
+        if key != self.key or self.rays is None:
+            self.rays = _TiltRays(k, stride, tilt, bin_w)
             self.key = key
         return self.rays
 
@@ -271,65 +327,84 @@ class OccupancyMap:
         cfg = self.config
         pose = observation.camera2world
         stride = cfg.pixel_stride
-        rays = self._rays.get(observation, stride)
+        k = observation.intrinsics
+        n_bins, bin_w = self._azimuth_bins(k)
+        heading, tilt = split_heading(pose.rotation)
+        geo = self._rays.get(k, stride, tilt, bin_w)
+        t = pose.position
         depth = observation.depth
         d = (depth[::stride, ::stride] if stride > 1 else depth).reshape(-1)
+        f32 = np.float32
+        # height first: the floor cut joins the depth range in the validity mask
         with np.errstate(invalid="ignore"):
-            valid = (d >= cfg.depth_min_m) & (d <= cfg.depth_max_m)
-        rot = pose.rotation.astype(np.float32)
-        t = pose.position
-        # world point = z * (R @ ray) + t; the optical ray has z = 1
-        rx, ry = rays[0], rays[1]
-        with np.errstate(invalid="ignore"):
-            pz_all = (rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2]) * d + np.float32(t[2])
-            valid &= pz_all >= cfg.floor_min_z_m
-        idx = np.flatnonzero(valid)
-        zc = d[idx]
-        rxi, ryi = rx[idx], ry[idx]
-        px = (rot[0, 0] * rxi + rot[0, 1] * ryi + rot[0, 2]) * zc + np.float32(t[0])
-        py = (rot[1, 0] * rxi + rot[1, 1] * ryi + rot[1, 2]) * zc + np.float32(t[1])
-        pz = pz_all[idx]
-        cam_xy = (t[0], t[1])
-        shift = (0, 0)
-        grew = False
-        if px.size:
-            lo_x, hi_x = min(px.min(), cam_xy[0]), max(px.max(), cam_xy[0])
-            lo_y, hi_y = min(py.min(), cam_xy[1]), max(py.max(), cam_xy[1])
-        else:
-            lo_x = hi_x = cam_xy[0]
-            lo_y = hi_y = cam_xy[1]
-        r = cfg.agent_radius_m + cfg.resolution_m
-        shift, grew = self._ensure_contains(lo_x - r, lo_y - r, hi_x + r, hi_y + r)
+            pz = geo.qz * d  # inf · 0 is NaN, rejected below
+            pz += f32(t[2])
+            valid = d >= f32(cfg.depth_min_m)
+            valid &= d <= f32(cfg.depth_max_m)
+            valid &= pz >= f32(cfg.floor_min_z_m)
+        n_points = int(np.count_nonzero(valid))
+        if n_points < d.size:
+            # invalid pixels stay in place (no compaction): their point moves to the camera and
+            # their height becomes NaN, which every evidence test below rejects
+            d = np.where(valid, d, f32(0.0))
+            pz[~valid] = np.nan
         spec = self._spec
         res = spec.resolution_m
         x0, y0 = spec.origin_xy
-        inv = np.float32(1.0 / res)
-        # every point lies inside the grid now, so truncation equals floor
-        cols = ((px - np.float32(x0)) * inv).astype(np.int32)
-        rows = ((py - np.float32(y0)) * inv).astype(np.int32)
-        np.clip(cols, 0, spec.shape[1] - 1, out=cols)
-        np.clip(rows, 0, spec.shape[0] - 1, out=rows)
+        inv = 1.0 / res
+        cam_xy = (float(t[0]), float(t[1]))
+        # the points in cell units of the current grid: col = (x − x0) / res, row = (y − y0) / res
+        ch, sh = f32(math.cos(heading) * inv), f32(math.sin(heading) * inv)
+        hx = geo.qx * d
+        hy = geo.qy * d
+        colf = hx * ch
+        colf -= hy * sh
+        colf += f32((cam_xy[0] - x0) * inv)
+        rowf = hx * sh
+        rowf += hy * ch
+        rowf += f32((cam_xy[1] - y0) * inv)
+        del hx, hy
+        cam_col, cam_row = (cam_xy[0] - x0) * inv, (cam_xy[1] - y0) * inv
+        lo_c, hi_c = min(float(colf.min()), cam_col), max(float(colf.max()), cam_col)
+        lo_r, hi_r = min(float(rowf.min()), cam_row), max(float(rowf.max()), cam_row)
+        r = cfg.agent_radius_m + cfg.resolution_m
+        shift, grew = self._ensure_contains(
+            x0 + lo_c * res - r, y0 + lo_r * res - r, x0 + hi_c * res + r, y0 + hi_r * res + r
+        )
+        if grew:
+            # the origin moved by whole cells
+            colf += f32(shift[1])
+            rowf += f32(shift[0])
+            lo_c, hi_c, lo_r, hi_r = (
+                lo_c + shift[1],
+                hi_c + shift[1],
+                lo_r + shift[0],
+                hi_r + shift[0],
+            )
+        spec = self._spec
+        x0, y0 = spec.origin_xy
         cam_r = int(math.floor((cam_xy[1] - y0) / res))
         cam_c = int(math.floor((cam_xy[0] - x0) / res))
-        if rows.size:
-            r0 = int(min(rows.min(), cam_r)) - 4
-            r1 = int(max(rows.max(), cam_r)) + 5
-            c0 = int(min(cols.min(), cam_c)) - 4
-            c1 = int(max(cols.max(), cam_c)) + 5
-        else:
-            r0, r1, c0, c1 = cam_r - 4, cam_r + 5, cam_c - 4, cam_c + 5
         h, w = spec.shape
-        r0, c0 = max(r0, 0), max(c0, 0)
-        r1, c1 = min(r1, h), min(c1, w)
+        # every point lies at least one cell inside the grid now, so truncation equals floor
+        r0, r1 = max(int(math.floor(lo_r)) - 4, 0), min(int(math.floor(hi_r)) + 5, h)
+        c0, c1 = max(int(math.floor(lo_c)) - 4, 0), min(int(math.floor(hi_c)) + 5, w)
         wh, ww = r1 - r0, c1 - c0
-        local = (rows - np.int32(r0)) * np.int32(ww) + (cols - np.int32(c0))
         n_local = wh * ww
+        local = rowf.astype(np.int32)
+        local *= np.int32(ww)
+        local += colf.astype(np.int32)
+        local -= np.int32(r0 * ww + c0)
+        del colf, rowf
 
-        band = (pz >= cfg.obstacle_min_z_m) & (pz <= cfg.obstacle_max_z_m)
-        floor = pz < cfg.obstacle_min_z_m
-        # one counting pass: code 3·cell + (1 obstacle band | 2 floor | 0 other)
-        kind = band.view(np.uint8) + (floor.view(np.uint8) << np.uint8(1))
-        counts = np.bincount(local * np.int32(3) + kind, minlength=3 * n_local).reshape(wh, ww, 3)
+        # one counting pass: code 3·cell + (1 obstacle band | 2 floor | 0 other or invalid)
+        with np.errstate(invalid="ignore"):
+            kind = (pz <= f32(cfg.obstacle_max_z_m)).view(np.uint8)
+            kind += (pz < f32(cfg.obstacle_min_z_m)).view(np.uint8)
+        code = local * np.int32(3)
+        code += kind
+        counts = np.bincount(code, minlength=3 * n_local).reshape(wh, ww, 3)
+        del code
         win = (slice(r0, r1), slice(c0, c1))
         oh = self._obstacle_hits[win].astype(np.int64) + counts[..., 1]
         self._obstacle_hits[win] = np.minimum(oh, np.iinfo(np.uint16).max)
@@ -337,35 +412,44 @@ class OccupancyMap:
         self._floor_hits[win] = np.minimum(fh, np.iinfo(np.uint16).max)
 
         # wall slice bitmask: presence of (cell, height bin) pairs, packed 32 bins per cell
-        wall = (pz >= cfg.wall_min_z_m) & (pz < cfg.wall_max_z_m)
+        with np.errstate(invalid="ignore"):
+            wall = pz >= f32(cfg.wall_min_z_m)
+            wall &= pz < f32(cfg.wall_max_z_m)
         if wall.any():
             nb = cfg.n_wall_bins
-            hb = (
-                (pz[wall] - np.float32(cfg.wall_min_z_m)) * np.float32(1.0 / cfg.wall_bin_m)
-            ).astype(np.int32)
-            np.clip(hb, 0, nb - 1, out=hb)
+            hb = pz[wall]
+            hb -= f32(cfg.wall_min_z_m)
+            hb *= f32(1.0 / cfg.wall_bin_m)
+            bins = hb.astype(np.int32)
+            np.minimum(bins, np.int32(nb - 1), out=bins)
+            pair = local[wall]
+            pair *= np.int32(32)
+            pair += bins
             present = np.zeros(n_local * 32, dtype=bool)
-            present[local[wall] * np.int32(32) + hb] = True
+            present[pair] = True
             packed = np.packbits(present.reshape(n_local, 32), axis=1, bitorder="little")
-            bits = packed.view("<u4").reshape(wh, ww)
-            self._wall_bits[win] |= bits.astype(np.uint32, copy=False)
+            self._wall_bits[win] |= packed.view("<u4").reshape(wh, ww).astype(np.uint32)
 
-        # highest point per cell
-        if pz.size:
+        # highest point per cell (fmax skips the NaN heights of invalid pixels)
+        if n_points:
             hm = np.full(n_local, -np.inf, dtype=np.float32)
-            np.maximum.at(hm, local.astype(np.intp), pz)
-            cur = self._height_max[win]
-            newmax = np.fmax(cur, hm.reshape(wh, ww).astype(np.float32))
+            (np.maximum if n_points == d.size else np.fmax).at(hm, local, pz)
+            newmax = np.fmax(self._height_max[win], hm.reshape(wh, ww))
             newmax[np.isneginf(newmax)] = np.nan
             self._height_max[win] = newmax
 
-        self._carve(px, py, pz, band, floor, cam_xy, (r0, r1, c0, c1), observation)
+        self._carve(d, kind, geo, heading, n_bins, bin_w, cam_xy, (r0, r1, c0, c1))
         self._mark_footprint(cam_r, cam_c)
         self._derived.clear()
         self._frames += 1
-        return MapUpdate(
-            n_points=int(px.size), grew=grew, shift_cells=shift, window=(r0, r1, c0, c1)
-        )
+        return MapUpdate(n_points=n_points, grew=grew, shift_cells=shift, window=(r0, r1, c0, c1))
+
+    def _azimuth_bins(self, intrinsics: CameraIntrinsics) -> tuple[int, float]:
+        """Number and width of the carving azimuth bins: two sampled columns per bin, rounded
+        so that a whole number of bins covers the circle."""
+        nominal = intrinsics.hfov_rad / max(8, intrinsics.width // (2 * self.config.pixel_stride))
+        n_bins = int(math.ceil(2 * math.pi / nominal))
+        return n_bins, 2 * math.pi / n_bins
 
     def _agent_disc(self) -> NDArray[np.bool_]:
         res = self.config.resolution_m
@@ -386,37 +470,58 @@ class OccupancyMap:
 
     def _carve(
         self,
-        px: NDArray[np.float32],
-        py: NDArray[np.float32],
-        pz: NDArray[np.float32],
-        band: NDArray[np.bool_],
-        floor: NDArray[np.bool_],
+        d: NDArray[np.float32],
+        kind: NDArray[np.uint8],
+        geo: _TiltRays,
+        heading: float,
+        n_bins: int,
+        bin_w: float,
         cam_xy: tuple[float, float],
         window: tuple[int, int, int, int],
-        observation: Observation,
     ) -> None:
-        """Mark free the floor cells between the camera and what it saw, per azimuth bin."""
-        low = band | floor
-        if not low.any():
+        """Mark free the floor cells between the camera and what it saw, per azimuth bin.
+
+        ``kind`` is 1 for obstacle-band points, 2 for floor points and 0 for the rest; a point's
+        horizontal range is its depth times ``geo.horizontal`` and its bin is its azimuth
+        relative to the heading shifted by the heading.
+        """
+        if not kind.any():
             return
-        k = observation.intrinsics
-        # two sampled columns per azimuth bin, so that no bin between columns stays empty
-        bin_w = k.hfov_rad / max(8, k.width // (2 * self.config.pixel_stride))
-        n_bins = int(math.ceil(2 * math.pi / bin_w))
-        dx = px[low] - np.float32(cam_xy[0])
-        dy = py[low] - np.float32(cam_xy[1])
-        rng2 = dx * dx + dy * dy  # squared range: the per-bin max/min need no square root
-        ang = np.arctan2(dy, dx)
-        bins = ((ang + np.float32(math.pi)) * np.float32(1.0 / bin_w)).astype(np.intp)
-        bins %= n_bins
-        far2 = np.zeros(n_bins, dtype=rng2.dtype)
-        np.maximum.at(far2, bins, rng2)
-        near2 = np.full(n_bins, np.inf, dtype=rng2.dtype)
-        is_obs = band[low]
-        if is_obs.any():
-            np.minimum.at(near2, bins[is_obs], rng2[is_obs])
+        f32 = np.float32
+        # azimuth bins are counted from −π; + n_bins keeps the shifted value positive, and the
+        # three turns it can span fold back below
+        shift = f32(heading / bin_w + n_bins)
+        if geo.columns:
+            w = geo.column_horizontal.size
+            d2 = d.reshape(-1, w)
+            k2 = kind.reshape(-1, w)
+            # farthest low point and nearest obstacle point of each image column
+            far_col = (d2 * (k2 != 0)).max(axis=0)
+            near_col = (d2 + (k2 != 1) * f32(1e30)).min(axis=0)
+            near_col[near_col >= f32(1e29)] = np.inf
+            far_col *= geo.column_horizontal
+            near_col *= geo.column_horizontal
+            bins = (geo.column_azimuth_bins + shift).astype(np.intp)
+            far3 = np.zeros(3 * n_bins, dtype=np.float32)
+            np.maximum.at(far3, bins, far_col)
+            near3 = np.full(3 * n_bins, np.inf, dtype=np.float32)
+            np.minimum.at(near3, bins, near_col)
+        else:
+            low = kind != 0
+            rng = (d * geo.horizontal)[low]
+            k_low = kind[low]
+            bins = geo.azimuth_bins[low]
+            bins += shift
+            b = bins.astype(np.intp)
+            obs = k_low == 1
+            far3 = np.zeros(3 * n_bins, dtype=np.float32)
+            np.maximum.at(far3, b, rng)
+            near3 = np.full(3 * n_bins, np.inf, dtype=np.float32)
+            np.minimum.at(near3, b[obs], rng[obs])
+        far = far3.reshape(3, n_bins).max(axis=0).astype(np.float64)
+        near = near3.reshape(3, n_bins).min(axis=0).astype(np.float64)
         res = self._spec.resolution_m
-        limit = np.minimum(np.sqrt(far2), np.sqrt(near2) - 0.5 * res)
+        limit = np.minimum(far, near - 0.5 * res)
         r0, r1, c0, c1 = window
         x0, y0 = self._spec.origin_xy
         cy = y0 + (np.arange(r0, r1) + 0.5) * res - cam_xy[1]
