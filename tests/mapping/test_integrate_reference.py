@@ -94,7 +94,9 @@ def _reference(obs: Observation, cfg: MapConfig, spec: GridSpec) -> dict[str, ND
     }
 
 
-def _random_frame(seed: int, *, pitch_rad: float, scene: str = "rough") -> Observation:
+def _random_frame(
+    seed: int, *, pitch_rad: float, scene: str = "rough", roll_rad: float = 0.0
+) -> Observation:
     """A random frame with some invalid pixels and a random pose.
 
     ``rough``: smooth random depth plus speckle. ``room``: the analytic room (floor, walls, a
@@ -122,6 +124,11 @@ def _random_frame(seed: int, *, pitch_rad: float, scene: str = "rough") -> Obser
         float(rng.uniform(-math.pi, math.pi)),
         pitch_rad=pitch_rad,
     )
+    if roll_rad:
+        # roll about the optical axis (a tilted mount): azimuths vary along image columns
+        c, s = math.cos(roll_rad), math.sin(roll_rad)
+        roll = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        pose = Pose3D.from_rotation_translation(pose.rotation @ roll, pose.position)
     return Observation(
         rgb=np.zeros((120, 160, 3), np.uint8),
         depth=depth.astype(np.float32),
@@ -131,14 +138,16 @@ def _random_frame(seed: int, *, pitch_rad: float, scene: str = "rough") -> Obser
 
 
 @pytest.mark.parametrize("stride", [1, 2])
-@pytest.mark.parametrize("pitch_rad", [0.0, -0.15, 0.3])
+@pytest.mark.parametrize(
+    ("pitch_rad", "roll_rad"), [(0.0, 0.0), (-0.15, 0.0), (0.3, 0.0), (0.1, 0.2)]
+)
 @pytest.mark.parametrize("scene", ["rough", "room"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_fast_path_matches_float64_reference(
-    stride: int, pitch_rad: float, scene: str, seed: int
+    stride: int, pitch_rad: float, roll_rad: float, scene: str, seed: int
 ) -> None:
     cfg = MapConfig(pixel_stride=stride)
-    obs = _random_frame(seed, pitch_rad=pitch_rad, scene=scene)
+    obs = _random_frame(seed, pitch_rad=pitch_rad, scene=scene, roll_rad=roll_rad)
     m = OccupancyMap(cfg, initial_size_m=4.0)  # small on purpose: the frame makes it grow
     update = m.integrate(obs)
     assert update.grew
