@@ -18,6 +18,7 @@ from strive.geometry import (
     depth_to_points,
     pixels_to_points,
     project_points,
+    split_heading,
     valid_depth_mask,
 )
 
@@ -191,6 +192,11 @@ def test_custom_range_and_stride() -> None:
             r"^points must have shape \(N, 3\); got shape \(3, 2\)$",
         ),
         (
+            lambda d: split_heading(np.eye(2)),
+            InputError,
+            r"^rotation must have shape \(3, 3\)",
+        ),
+        (
             lambda d: project_points("abc", CAM, Pose3D()),
             (InputError, InputTypeError),
             r"^points must ",
@@ -208,3 +214,31 @@ def test_points_behind_camera_have_negative_depth() -> None:
     uv, z = project_points([[2.0, 0.0, 1.0], [-2.0, 0.0, 1.0]], CAM, pose)
     assert z.tolist() == pytest.approx([2.0, -2.0])
     np.testing.assert_allclose(uv[0], [CAM.cx, CAM.cy])
+
+
+@given(
+    st.floats(-math.pi, math.pi),
+    st.floats(-1.2, 1.2),
+    st.floats(-3.0, 3.0),
+)
+def test_split_heading_recomposes_and_ignores_the_heading(
+    yaw: float, pitch: float, other_yaw: float
+) -> None:
+    rot = Pose3D.camera_from_base(0.0, 0.0, yaw, pitch_rad=pitch).rotation
+    heading, tilt = split_heading(rot)
+    c, s = math.cos(heading), math.sin(heading)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(rz @ tilt, rot, atol=1e-12)
+    # the optical axis of the tilt points along +x (no sideways component)
+    assert abs(tilt[1, 2]) < 1e-12
+    assert tilt[0, 2] >= 0.0
+    # another heading, same tilt
+    _, tilt2 = split_heading(Pose3D.camera_from_base(1.0, 2.0, other_yaw, pitch_rad=pitch).rotation)
+    np.testing.assert_allclose(tilt2, tilt, atol=1e-12)
+
+
+def test_split_heading_of_a_camera_looking_straight_down() -> None:
+    rot = Pose3D.camera_from_base(0.0, 0.0, 0.7, pitch_rad=math.pi / 2).rotation
+    heading, tilt = split_heading(rot)
+    assert heading == 0.0
+    np.testing.assert_allclose(tilt, rot)
