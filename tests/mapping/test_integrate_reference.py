@@ -55,13 +55,12 @@ def _reference(obs: Observation, cfg: MapConfig, spec: GridSpec) -> dict[str, ND
     height = np.full((h, w), -np.inf)
     np.maximum.at(height, (row, col), z)
     height[np.isneginf(height)] = np.nan
-    # carving: per azimuth bin around the camera, up to the nearest obstacle point or else the
-    # farthest low point; a whole number of bins of about two sampled columns covers the circle
+    # carving: per azimuth bin (two sampled columns wide) around the camera, up to the nearest
+    # obstacle point or else the farthest low point
     cam = obs.camera2world.position
     k = obs.intrinsics
-    nominal = k.hfov_rad / max(8, k.width // (2 * s))
-    n_bins = math.ceil(2 * math.pi / nominal)
-    bin_w = 2 * math.pi / n_bins
+    bin_w = k.hfov_rad / max(8, k.width // (2 * s))
+    n_bins = math.ceil(2 * math.pi / bin_w)
     low = band | floor
     dx, dy = pts[low, 0] - cam[0], pts[low, 1] - cam[1]
     rng = np.hypot(dx, dy)

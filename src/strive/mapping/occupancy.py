@@ -445,11 +445,9 @@ class OccupancyMap:
         return MapUpdate(n_points=n_points, grew=grew, shift_cells=shift, window=(r0, r1, c0, c1))
 
     def _azimuth_bins(self, intrinsics: CameraIntrinsics) -> tuple[int, float]:
-        """Number and width of the carving azimuth bins: two sampled columns per bin, rounded
-        so that a whole number of bins covers the circle."""
-        nominal = intrinsics.hfov_rad / max(8, intrinsics.width // (2 * self.config.pixel_stride))
-        n_bins = int(math.ceil(2 * math.pi / nominal))
-        return n_bins, 2 * math.pi / n_bins
+        """Number and width of the carving azimuth bins (two sampled columns per bin)."""
+        bin_w = intrinsics.hfov_rad / max(8, intrinsics.width // (2 * self.config.pixel_stride))
+        return int(math.ceil(2 * math.pi / bin_w)), bin_w
 
     def _agent_disc(self) -> NDArray[np.bool_]:
         res = self.config.resolution_m
@@ -482,15 +480,16 @@ class OccupancyMap:
         """Mark free the floor cells between the camera and what it saw, per azimuth bin.
 
         ``kind`` is 1 for obstacle-band points, 2 for floor points and 0 for the rest; a point's
-        horizontal range is its depth times ``geo.horizontal`` and its bin is its azimuth
-        relative to the heading shifted by the heading.
+        horizontal range is its depth times ``geo.horizontal`` and its azimuth is its azimuth
+        relative to the heading (cached per tilt) plus the heading.
         """
         if not kind.any():
             return
         f32 = np.float32
-        # azimuth bins are counted from −π; + n_bins keeps the shifted value positive, and the
-        # three turns it can span fold back below
-        shift = f32(heading / bin_w + n_bins)
+        # a point's bin: its world azimuth + π, in bins, wrapped to one turn (period bins; the
+        # last bin of the turn is partial when period is not whole)
+        period = 2 * math.pi / bin_w
+        shift = heading / bin_w
         if geo.columns:
             w = geo.column_horizontal.size
             d2 = d.reshape(-1, w)
@@ -501,27 +500,24 @@ class OccupancyMap:
             near_col[near_col >= f32(1e29)] = np.inf
             far_col *= geo.column_horizontal
             near_col *= geo.column_horizontal
-            bins = (geo.column_azimuth_bins + shift).astype(np.intp)
-            far3 = np.zeros(3 * n_bins, dtype=np.float32)
-            np.maximum.at(far3, bins, far_col)
-            near3 = np.full(3 * n_bins, np.inf, dtype=np.float32)
-            np.minimum.at(near3, bins, near_col)
+            bins = np.mod(geo.column_azimuth_bins + shift, period).astype(np.intp) % n_bins
+            far = np.zeros(n_bins, dtype=np.float32)
+            np.maximum.at(far, bins, far_col)
+            near = np.full(n_bins, np.inf, dtype=np.float32)
+            np.minimum.at(near, bins, near_col)
         else:
             low = kind != 0
             rng = (d * geo.horizontal)[low]
-            k_low = kind[low]
-            bins = geo.azimuth_bins[low]
-            bins += shift
-            b = bins.astype(np.intp)
-            obs = k_low == 1
-            far3 = np.zeros(3 * n_bins, dtype=np.float32)
-            np.maximum.at(far3, b, rng)
-            near3 = np.full(3 * n_bins, np.inf, dtype=np.float32)
-            np.minimum.at(near3, b[obs], rng[obs])
-        far = far3.reshape(3, n_bins).max(axis=0).astype(np.float64)
-        near = near3.reshape(3, n_bins).min(axis=0).astype(np.float64)
+            obs = kind[low] == 1
+            t = geo.azimuth_bins[low]
+            t += f32(shift)
+            bins = np.mod(t, f32(period), out=t).astype(np.intp) % n_bins
+            far = np.zeros(n_bins, dtype=np.float32)
+            np.maximum.at(far, bins, rng)
+            near = np.full(n_bins, np.inf, dtype=np.float32)
+            np.minimum.at(near, bins[obs], rng[obs])
         res = self._spec.resolution_m
-        limit = np.minimum(far, near - 0.5 * res)
+        limit = np.minimum(far.astype(np.float64), near.astype(np.float64) - 0.5 * res)
         r0, r1, c0, c1 = window
         x0, y0 = self._spec.origin_xy
         cy = y0 + (np.arange(r0, r1) + 0.5) * res - cam_xy[1]
