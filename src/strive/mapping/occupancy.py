@@ -489,7 +489,7 @@ class OccupancyMap:
         # a point's bin: its world azimuth + π, in bins, wrapped to one turn (period bins; the
         # last bin of the turn is partial when period is not whole)
         period = 2 * math.pi / bin_w
-        shift = heading / bin_w
+        shift = (heading / bin_w) % period  # azimuth_bins + shift lies in [0, 2·period]
         if geo.columns:
             w = geo.column_horizontal.size
             d2 = d.reshape(-1, w)
@@ -500,7 +500,9 @@ class OccupancyMap:
             near_col[near_col >= f32(1e29)] = np.inf
             far_col *= geo.column_horizontal
             near_col *= geo.column_horizontal
-            bins = np.mod(geo.column_azimuth_bins + shift, period).astype(np.intp) % n_bins
+            t = geo.column_azimuth_bins + shift
+            np.subtract(t, period, out=t, where=t >= period)
+            bins = t.astype(np.intp) % n_bins
             far = np.zeros(n_bins, dtype=np.float32)
             np.maximum.at(far, bins, far_col)
             near = np.full(n_bins, np.inf, dtype=np.float32)
@@ -511,7 +513,9 @@ class OccupancyMap:
             obs = kind[low] == 1
             t = geo.azimuth_bins[low]
             t += f32(shift)
-            bins = np.mod(t, f32(period), out=t).astype(np.intp) % n_bins
+            np.subtract(t, f32(period), out=t, where=t >= f32(period))
+            bins = t.astype(np.intp)
+            bins[bins >= n_bins] = 0  # exactly one turn
             far = np.zeros(n_bins, dtype=np.float32)
             np.maximum.at(far, bins, rng)
             near = np.full(n_bins, np.inf, dtype=np.float32)
