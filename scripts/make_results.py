@@ -3,7 +3,8 @@
 Usage::
 
     python scripts/make_results.py EVAL_DIR --bench BENCH.json [--change LABEL=DIR ...]
-        [--picture-episode I] [--wall "12 min 3 s"] [--out docs/results.md]
+        [--picture-episode I] [--wall "12 min 3 s"] [--bench-note TEXT] [--command TEXT]
+        [--out docs/results.md]
 
 It reads ``EVAL_DIR/summary.json``, ``EVAL_DIR/settings.json`` and ``EVAL_DIR/episodes.jsonl``
 and writes the page: per-policy SR/SPL/SoftSPL/DTG/tokens with 95 % intervals, the paired
@@ -29,34 +30,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: What each development step changed and why (keyed by the --change label).
 CHANGES: dict[str, tuple[str, str]] = {
-    "main": (
-        "the merged main (#11, #12)",
-        "the starting point",
+    "previous": (
+        "the previous page's code (main at 1edf8eb): `strive` rerun with the command above",
+        "the starting point; the rerun reproduces the previous page's `strive` row exactly",
     ),
-    "reach": (
-        "synonyms and reachability: the offline reasoner compares labels by canonical label "
-        "(`same_label`: 'lavatory' names a toilet); the planner's 'no path' to a viewpoint is "
-        "asked again on every new map, and when nothing is reachable the agent walks to the "
-        "reachable cell closest to an unreachable viewpoint or frontier and looks again "
-        "(`closest_reachable_goal`) instead of ending the episode",
-        "60 % of the realistic detector's labels are synonyms, which verification rejected "
-        "for good; under actuation noise half-seen doorways cut the map and episodes ended "
-        "as 'exhausted' with most of the budget left",
-    ),
-    "verify": (
-        "multi-view verification: a target is acted on only after two views "
-        "(`min_target_views`, every policy); the VLM is sent the node's multi-view "
-        "confidence (`multi_view_confidence`: vote share × (1 − (1 − c)^n)); the offline "
-        "reasoner shifts that confidence's log-odds by the room context instead of a "
-        "noisy-or",
-        "the noisy-or accepted any detection in a room where the target is plausible (a "
-        "0.3-confidence 'plant' box of wall passed), so agents stopped at false positives",
-    ),
-    "recover": (
-        "bump marks forgotten when they wall the agent in (`boxed_in_m2`); STRIVE, "
-        "viewpoint and frontier on the same episodes: this is the code of the final run",
-        "a `viewpoint` episode ended 'exhausted' at step 136 with 30 reachable cells: the "
-        "cells blocked around drifted bumps had closed the agent in",
+    "room-context": (
+        "the verifier is told the candidate's room (`strive.policy.room_context`: the labels "
+        "of the objects the agent's room layer places in the object's room), not the agent's "
+        "room; the map update is faster (float32, rays cached per camera tilt) with the same "
+        "carving; this is the code of the final run",
+        "in episode 13 the verifier turned down the toilet at multi-view confidence 0.82: it "
+        "was seen through a door, and the context it was sent was the agent's room "
+        "(P(toilet) = 0.02)",
     ),
 }
 
@@ -291,17 +276,6 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
                 "label vote of the node, so few candidates reach verification that it could "
                 "turn away. Verification still costs its tokens."
             )
-            e13 = by.get("strive", {}).get(13)
-            n13 = by.get(name, {}).get(13)
-            if e13 and n13 and e13.get("rejected_objects") and n13["success"] > e13["success"]:
-                line += (
-                    " Where it rejects, it can "
-                    "reject the real target: in episode 13 of the final run (rerun it with "
-                    "`strive.eval.run_episode` and read `result.decisions`) the verifier turned down "
-                    "the toilet at multi-view confidence 0.82 because the room context it is sent "
-                    "is the labels of the agent's room (P(toilet) = 0.02, seen through a door), not "
-                    "the object's; sending the object's room is the next step."
-                )
         out.append(line)
     return out
 
@@ -413,6 +387,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--picture-episode", type=int, default=None)
     ap.add_argument("--wall", default="?", help="wall time of the eval run, as text")
     ap.add_argument("--command", default="", help="the eval command, as run")
+    ap.add_argument("--bench-note", default="", help="how the bench was run, as text")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
     args = ap.parse_args(argv)
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -442,11 +417,10 @@ def main(argv: list[str] | None = None) -> int:
         f"statistics split, fraction {cfg.get('stats_split', {}).get('fraction', '?')}), "
         f"stats sha256 `{str(cfg.get('stats_sha256', '?'))[:12]}`, noise sha256 "
         f"`{str(cfg.get('noise_sha256', '?'))[:12]}`. Wall time: {args.wall} on this "
-        "project's machine shared with another session (`--workers 2`, `nice`): "
-        f"{os.cpu_count()} × {_cpu()}, Python {platform.python_version()}. The bench ran "
-        "pinned to one core while the other session used the machine; its `episode` entry "
-        "compares against the frontier policy on the same episode (`ratio`), which slows "
-        "down alike under load.",
+        "project's machine (`--workers 2`): "
+        f"{os.cpu_count()} × {_cpu()}, Python {platform.python_version()}. "
+        f"{args.bench_note} The bench's `episode` entry compares against the frontier policy "
+        "on the same episode (`ratio`), which slows down alike under load.",
         "",
         "## Policies and ablations",
         "",
@@ -472,13 +446,9 @@ def main(argv: list[str] | None = None) -> int:
         md += [
             "## What changed and why",
             "",
-            "Development runs on the first 10 episodes of the same draw (`--episodes 10`, "
-            "same seed, so the episodes are a prefix of the final run's), one folder per step, "
-            "each run with the code of that step's commit on branch `quality` (main: "
-            "`bd35b95`; reach: `66a249f`; verify: `bdb7513`; recover: `6e5580b`, whose "
-            "policy code is the final run's). `strive` and `frontier` in each; `viewpoint` in "
-            "the last (the `verify` folder also holds `viewpoint` and the ablations at that "
-            "step):",
+            "One `strive eval` folder per step, each the command above (same episodes, same "
+            "seed) run with the code of that step's commit; a policy a step did not rerun "
+            "shows –:",
             "",
             *_change_table(changes),
             "",
