@@ -45,7 +45,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -291,6 +291,16 @@ def _retry_after(headers: Any) -> float | None:
     return max(0.0, when.timestamp() - time.time())
 
 
+def _status_failure(status: int, response: Any) -> _Failure:
+    """An HTTP error status, with the server's ``Retry-After`` when ``response`` has one."""
+    return _Failure(
+        "status",
+        f"HTTP {status}",
+        status=status,
+        retry_after_s=_retry_after(getattr(response, "headers", None)),
+    )
+
+
 def _transport_failure(exc: BaseException) -> _Failure | None:
     """Timeouts and connection errors of httpx/httpx2/stdlib, by class."""
     for modname in ("httpx", "httpx2"):
@@ -311,6 +321,21 @@ def _transport_failure(exc: BaseException) -> _Failure | None:
     return None
 
 
+class _ClientOptions(TypedDict, total=False):
+    """The keyword options every HTTP client takes (defaults in :class:`_Client`)."""
+
+    base_url: str | None
+    timeout_s: float
+    max_retries: int
+    rate_limit_per_s: float | None
+    cache_dir: str | os.PathLike[str] | None
+    backoff_base_s: float
+    backoff_max_s: float
+    retry_after_max_s: float
+    sleep: Callable[[float], None]
+    rng: np.random.Generator | None
+
+
 class _Client:
     """Shared request loop of the HTTP clients (see the module docstring)."""
 
@@ -321,17 +346,17 @@ class _Client:
         self,
         *,
         model: str,
-        base_url: str | None,
         api_key_env: str,
-        timeout_s: float,
-        max_retries: int,
-        rate_limit_per_s: float | None,
-        cache_dir: str | os.PathLike[str] | None,
-        backoff_base_s: float,
-        backoff_max_s: float,
-        retry_after_max_s: float,
-        sleep: Callable[[float], None],
-        rng: np.random.Generator | None,
+        base_url: str | None = None,
+        timeout_s: float = 60.0,
+        max_retries: int = 5,
+        rate_limit_per_s: float | None = None,
+        cache_dir: str | os.PathLike[str] | None = None,
+        backoff_base_s: float = 1.0,
+        backoff_max_s: float = 30.0,
+        retry_after_max_s: float = 60.0,
+        sleep: Callable[[float], None] = time.sleep,
+        rng: np.random.Generator | None = None,
     ) -> None:
         if not isinstance(model, str) or not model.strip():
             raise InputError(f"model must be a non-empty string; got {model!r}")
@@ -552,34 +577,12 @@ class OpenAICompatibleVLM(_Client):
         self,
         *,
         model: str,
-        base_url: str | None = None,
         api_key_env: str = "OPENAI_API_KEY",
-        timeout_s: float = 60.0,
-        max_retries: int = 5,
-        rate_limit_per_s: float | None = None,
-        cache_dir: str | os.PathLike[str] | None = None,
         response_format: _ResponseFormat = "json_schema",
         max_tokens_param: Literal["max_tokens", "max_completion_tokens"] = "max_tokens",
-        backoff_base_s: float = 1.0,
-        backoff_max_s: float = 30.0,
-        retry_after_max_s: float = 60.0,
-        sleep: Callable[[float], None] = time.sleep,
-        rng: np.random.Generator | None = None,
+        **options: Unpack[_ClientOptions],
     ) -> None:
-        super().__init__(
-            model=model,
-            base_url=base_url,
-            api_key_env=api_key_env,
-            timeout_s=timeout_s,
-            max_retries=max_retries,
-            rate_limit_per_s=rate_limit_per_s,
-            cache_dir=cache_dir,
-            backoff_base_s=backoff_base_s,
-            backoff_max_s=backoff_max_s,
-            retry_after_max_s=retry_after_max_s,
-            sleep=sleep,
-            rng=rng,
-        )
+        super().__init__(model=model, api_key_env=api_key_env, **options)
         self.response_format = check_option(
             response_format, "response_format", ("text", "json_object", "json_schema")
         )
@@ -640,12 +643,7 @@ class OpenAICompatibleVLM(_Client):
         import openai
 
         if isinstance(exc, openai.APIStatusError):
-            return _Failure(
-                "status",
-                f"HTTP {exc.status_code}",
-                status=exc.status_code,
-                retry_after_s=_retry_after(getattr(exc.response, "headers", None)),
-            )
+            return _status_failure(exc.status_code, exc.response)
         if isinstance(exc, openai.APITimeoutError):
             return _Failure("timeout", "request timed out")
         if isinstance(exc, openai.APIConnectionError):
@@ -672,32 +670,10 @@ class GeminiVLM(_Client):
         *,
         model: str = "gemini-2.0-flash",
         api_key_env: str = "GEMINI_API_KEY",
-        base_url: str | None = None,
-        timeout_s: float = 60.0,
-        max_retries: int = 5,
-        rate_limit_per_s: float | None = None,
-        cache_dir: str | os.PathLike[str] | None = None,
         structured_output: bool = True,
-        backoff_base_s: float = 1.0,
-        backoff_max_s: float = 30.0,
-        retry_after_max_s: float = 60.0,
-        sleep: Callable[[float], None] = time.sleep,
-        rng: np.random.Generator | None = None,
+        **options: Unpack[_ClientOptions],
     ) -> None:
-        super().__init__(
-            model=model,
-            base_url=base_url,
-            api_key_env=api_key_env,
-            timeout_s=timeout_s,
-            max_retries=max_retries,
-            rate_limit_per_s=rate_limit_per_s,
-            cache_dir=cache_dir,
-            backoff_base_s=backoff_base_s,
-            backoff_max_s=backoff_max_s,
-            retry_after_max_s=retry_after_max_s,
-            sleep=sleep,
-            rng=rng,
-        )
+        super().__init__(model=model, api_key_env=api_key_env, **options)
         self.structured_output = bool(structured_output)
 
     def _make_sdk(self) -> Any:
@@ -755,10 +731,5 @@ class GeminiVLM(_Client):
             code = int(exc.code) if exc.code else None
             if code is None:
                 return _Failure("malformed", "malformed response body")
-            return _Failure(
-                "status",
-                f"HTTP {code}",
-                status=code,
-                retry_after_s=_retry_after(getattr(exc.response, "headers", None)),
-            )
+            return _status_failure(code, exc.response)
         return None
