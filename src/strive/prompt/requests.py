@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NotRequired, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -247,16 +247,29 @@ def crop_with_context(
     return arr[b0:b1, a0:a1].copy()
 
 
+class _Detection(TypedDict):
+    """The keyword arguments of :func:`verification_request` (documented there)."""
+
+    image: NDArray[np.uint8]
+    box_xyxy: Sequence[int]
+    label: str
+    object_id: int
+    room_labels: NotRequired[Sequence[str]]
+    confidence: NotRequired[float | None]
+    object_box: NotRequired[tuple[Sequence[float], Sequence[float]] | None]
+    depth_contrast_m: NotRequired[float | None]
+
+
 def _verification(
     context: PromptContext,
     *,
+    second_look: bool,
     image: NDArray[np.uint8],
     box_xyxy: Sequence[int],
     label: str,
     object_id: int,
-    room_labels: Sequence[str],
-    confidence: float | None,
-    second_look: bool,
+    room_labels: Sequence[str] = (),
+    confidence: float | None = None,
     object_box: tuple[Sequence[float], Sequence[float]] | None = None,
     depth_contrast_m: float | None = None,
 ) -> VLMRequest:
@@ -314,18 +327,7 @@ def _verification(
     )
 
 
-def verification_request(
-    context: PromptContext,
-    *,
-    image: NDArray[np.uint8],
-    box_xyxy: Sequence[int],
-    label: str,
-    object_id: int,
-    room_labels: Sequence[str] = (),
-    confidence: float | None = None,
-    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
-    depth_contrast_m: float | None = None,
-) -> VLMRequest:
+def verification_request(context: PromptContext, **detection: Unpack[_Detection]) -> VLMRequest:
     """Context-aware verification of a detected target (purpose ``"verify"``).
 
     Parameters
@@ -357,48 +359,15 @@ def verification_request(
         Two images: the frame with the box drawn in red, and the crop with a context margin
         of :data:`VERIFY_MARGIN` × the box size.
     """
-    return _verification(
-        context,
-        image=image,
-        box_xyxy=box_xyxy,
-        label=label,
-        object_id=object_id,
-        room_labels=room_labels,
-        confidence=confidence,
-        second_look=False,
-        object_box=object_box,
-        depth_contrast_m=depth_contrast_m,
-    )
+    return _verification(context, second_look=False, **detection)
 
 
-def reverification_request(
-    context: PromptContext,
-    *,
-    image: NDArray[np.uint8],
-    box_xyxy: Sequence[int],
-    label: str,
-    object_id: int,
-    room_labels: Sequence[str] = (),
-    confidence: float | None = None,
-    object_box: tuple[Sequence[float], Sequence[float]] | None = None,
-    depth_contrast_m: float | None = None,
-) -> VLMRequest:
+def reverification_request(context: PromptContext, **detection: Unpack[_Detection]) -> VLMRequest:
     """The second look from the re-verification viewpoint (purpose ``"reverify"``).
 
     Same parameters as :func:`verification_request`.
     """
-    return _verification(
-        context,
-        image=image,
-        box_xyxy=box_xyxy,
-        label=label,
-        object_id=object_id,
-        room_labels=room_labels,
-        confidence=confidence,
-        second_look=True,
-        object_box=object_box,
-        depth_contrast_m=depth_contrast_m,
-    )
+    return _verification(context, second_look=True, **detection)
 
 
 def repair_request(request: VLMRequest, *, reply_text: str, error: str) -> VLMRequest:
