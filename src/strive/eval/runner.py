@@ -636,9 +636,9 @@ def run_evaluation(
 
     try:
         if config.backend == "ray":
-            _run_ray(source, shards, config, done, sink)
+            _run_ray(_Work(source, shards, config, done), sink)
         elif config.workers > 1:
-            _run_processes(source, shards, config, done, sink)
+            _run_processes(_Work(source, shards, config, done), sink)
         else:
             for h, sp in shards.items():
                 for rec in _run_shard(source, h, sp, names, config, done):
@@ -678,30 +678,34 @@ def _worker_init(parent_pid: int) -> None:
     threading.Thread(target=watchdog, name="strive-parent-watchdog", daemon=True).start()
 
 
-def _run_processes(
-    source: HouseSource,
-    shards: dict[int, list[EpisodeSpec]],
-    config: EvalConfig,
-    done: frozenset[tuple[str, int]],
-    sink: Callable[[dict[str, Any]], None],
-) -> None:
+@dataclass(frozen=True)
+class _Work:
+    """What a parallel backend runs: every house shard's episodes that are not in ``done``."""
+
+    source: HouseSource
+    shards: dict[int, list[EpisodeSpec]]
+    config: EvalConfig
+    done: frozenset[tuple[str, int]]
+
+
+def _run_processes(work: _Work, sink: Callable[[dict[str, Any]], None]) -> None:
     import concurrent.futures as cf
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
     pool = cf.ProcessPoolExecutor(
-        max_workers=config.workers,
+        max_workers=work.config.workers,
         mp_context=ctx,
         initializer=_worker_init,
         initargs=(os.getpid(),),
     )
     try:
         futures = [
-            pool.submit(_one_episode, source, h, s, policy, config)
-            for h, sp in shards.items()
+            pool.submit(_one_episode, work.source, h, s, policy, work.config)
+            for h, sp in work.shards.items()
             for s in sp
-            for policy in config.names
-            if (policy, s.index) not in done
+            for policy in work.config.names
+            if (policy, s.index) not in work.done
         ]
         for fut in cf.as_completed(futures):
             sink(fut.result())
@@ -726,13 +730,7 @@ def _one_episode(
     return recs[0]
 
 
-def _run_ray(
-    source: HouseSource,
-    shards: dict[int, list[EpisodeSpec]],
-    config: EvalConfig,
-    done: frozenset[tuple[str, int]],
-    sink: Callable[[dict[str, Any]], None],
-) -> None:
+def _run_ray(work: _Work, sink: Callable[[dict[str, Any]], None]) -> None:
     try:
         import ray
     except ImportError as exc:  # pragma: no cover - exercised without the extra
@@ -745,10 +743,10 @@ def _run_ray(
     reaper = None
     if not ray.is_initialized():
         kwargs: dict[str, Any] = (
-            {"address": config.ray_address}
-            if config.ray_address
+            {"address": work.config.ray_address}
+            if work.config.ray_address
             else {
-                "num_cpus": config.workers,
+                "num_cpus": work.config.workers,
                 "include_dashboard": False,
             }
         )
@@ -757,14 +755,15 @@ def _run_ray(
         # kills whatever else of the cluster outlives it (dashboard and runtime-env agents).
         from strive.eval._reaper import start_reaper
 
-        reaper = start_reaper() if not config.ray_address else None
+        reaper = start_reaper() if not work.config.ray_address else None
         ray.init(ignore_reinit_error=True, log_to_driver=False, **kwargs)
         started = True
     pending: list[Any] = []
     try:
         remote = ray.remote(_shard_list)
         pending = [
-            remote.remote(source, h, sp, config.names, config, done) for h, sp in shards.items()
+            remote.remote(work.source, h, sp, work.config.names, work.config, work.done)
+            for h, sp in work.shards.items()
         ]
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
