@@ -27,16 +27,12 @@ def make_detector(
 ) -> Any:
     """A detector by name, with weights from ``model`` (a model id or a local folder).
 
-    Defaults: ``IDEA-Research/grounding-dino-tiny`` and ``google/owlv2-base-patch16-ensemble``.
+    Defaults: the detector's ``default_model`` (``IDEA-Research/grounding-dino-tiny``,
+    ``google/owlv2-base-patch16-ensemble``).
     ``kwargs`` go to the detector (thresholds, ``batch_size``, ``masker`` ...).
     """
     check_option(name, "detector", DETECTOR_NAMES)
     from strive.detect.hf import GroundingDINODetector, OWLv2Detector
 
-    if name == "grounding-dino":
-        return GroundingDINODetector.from_pretrained(
-            model or "IDEA-Research/grounding-dino-tiny", device=device, **kwargs
-        )
-    return OWLv2Detector.from_pretrained(
-        model or "google/owlv2-base-patch16-ensemble", device=device, **kwargs
-    )
+    family = GroundingDINODetector if name == "grounding-dino" else OWLv2Detector
+    return family.from_pretrained(model or None, device=device, **kwargs)

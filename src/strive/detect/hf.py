@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar, Self
 
 import numpy as np
 from numpy.typing import NDArray
@@ -133,6 +133,11 @@ class SamMasker:
 class _Base:
     """Shared pre- and post-processing of the two detector families."""
 
+    #: The model id :meth:`from_pretrained` loads when given none.
+    default_model: ClassVar[str]
+    #: Names of the ``transformers`` classes of the model and of its processor.
+    _transformers_classes: ClassVar[tuple[str, str]]
+
     def __init__(
         self,
         model: Any,
@@ -154,6 +159,21 @@ class _Base:
         self.labels = labels if labels is not None else default_label_table()
         self.masker = masker
         self.min_mask_pixels = check_int(min_mask_pixels, "min_mask_pixels", minimum=1)
+
+    @classmethod
+    def from_pretrained(cls, name: str | None = None, **kwargs: Any) -> Self:
+        """Load weights by model id or local folder (downloads on first use).
+
+        ``name`` defaults to :attr:`default_model`; ``kwargs`` go to the constructor.
+        """
+        _torch()
+        import transformers
+
+        model_class, processor_class = (getattr(transformers, c) for c in cls._transformers_classes)
+        name = cls.default_model if name is None else name
+        return cls(
+            model_class.from_pretrained(name), processor_class.from_pretrained(name), **kwargs
+        )
 
     def detect(self, observation: Observation, *, vocabulary: Sequence[str]) -> list[Detection]:
         """Detections of ``vocabulary`` in one frame, highest score first."""
@@ -234,25 +254,14 @@ class GroundingDINODetector(_Base):
         Masks from SAM instead of depth-consistent box filling.
     """
 
+    default_model = "IDEA-Research/grounding-dino-tiny"
+    _transformers_classes = ("AutoModelForZeroShotObjectDetection", "AutoProcessor")
+
     def __init__(
         self, model: Any, processor: Any, *, text_threshold: float = 0.25, **kwargs: Any
     ) -> None:
         super().__init__(model, processor, **kwargs)
         self.text_threshold = check_in_range(text_threshold, "text_threshold", 0.0, 1.0)
-
-    @classmethod
-    def from_pretrained(
-        cls, name: str = "IDEA-Research/grounding-dino-tiny", **kwargs: Any
-    ) -> GroundingDINODetector:
-        """Load weights by model id or local folder (downloads on first use)."""
-        _torch()
-        from transformers import AutoModelForZeroShotObjectDetection, AutoProcessor
-
-        return cls(
-            AutoModelForZeroShotObjectDetection.from_pretrained(name),
-            AutoProcessor.from_pretrained(name),
-            **kwargs,
-        )
 
     @staticmethod
     def caption(phrases: Sequence[str]) -> str:
@@ -308,24 +317,13 @@ class OWLv2Detector(_Base):
     (``box_threshold`` defaults to 0.2 here).
     """
 
+    default_model = "google/owlv2-base-patch16-ensemble"
+    _transformers_classes = ("Owlv2ForObjectDetection", "Owlv2Processor")
+
     def __init__(
         self, model: Any, processor: Any, *, box_threshold: float = 0.2, **kwargs: Any
     ) -> None:
         super().__init__(model, processor, box_threshold=box_threshold, **kwargs)
-
-    @classmethod
-    def from_pretrained(
-        cls, name: str = "google/owlv2-base-patch16-ensemble", **kwargs: Any
-    ) -> OWLv2Detector:
-        """Load weights by model id or local folder (downloads on first use)."""
-        _torch()
-        from transformers import Owlv2ForObjectDetection, Owlv2Processor
-
-        return cls(
-            Owlv2ForObjectDetection.from_pretrained(name),
-            Owlv2Processor.from_pretrained(name),
-            **kwargs,
-        )
 
     def _boxes(
         self, images: list[NDArray[np.uint8]], phrases: list[str]
