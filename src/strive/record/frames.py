@@ -35,6 +35,7 @@ __all__ = [
     "interpolate_pose",
     "load_camera_file",
     "no_frames_error",
+    "scaled_vga_intrinsics",
 ]
 
 #: Raw 16-bit depth values that mean "no measurement" (besides 0).
@@ -319,6 +320,21 @@ def load_camera_file(path: str | os.PathLike[str]) -> CameraIntrinsics:
         raise FileFormatError(f"{p}: camera file must hold a mapping")
     cam = _intrinsics_from_mapping(doc, str(p))
     return cam
+
+
+def scaled_vga_intrinsics(
+    fx_fy_cx_cy: tuple[float, float, float, float], *, width: int, height: int
+) -> CameraIntrinsics:
+    """Intrinsics published for 640 × 480 images, scaled to ``width`` × ``height`` pixels.
+
+    >>> scaled_vga_intrinsics((525.0, 525.0, 319.5, 239.5), width=320, height=240).fx
+    262.5
+    """
+    fx, fy, cx, cy = fx_fy_cx_cy
+    sx, sy = width / 640.0, height / 480.0
+    return CameraIntrinsics(
+        width=width, height=height, fx=fx * sx, fy=fy * sy, cx=cx * sx, cy=cy * sy
+    )
 
 
 def check_depth_scale(value: float) -> float:

@@ -31,6 +31,7 @@ from strive.record.frames import (
     depth_from_raw,
     load_camera_file,
     no_frames_error,
+    scaled_vga_intrinsics,
 )
 
 __all__ = ["SEVEN_SCENES_INTRINSICS", "is_frame_folder", "read_frame_folder", "write_frame_folder"]
@@ -135,9 +136,7 @@ def read_frame_folder(
             cy=float(k[1, 2]),
         )
     else:
-        fx, fy, cx, cy = SEVEN_SCENES_INTRINSICS
-        sx, sy = w / 640.0, h / 480.0
-        cam = CameraIntrinsics(width=w, height=h, fx=fx * sx, fy=fy * sy, cx=cx * sx, cy=cy * sy)
+        cam = scaled_vga_intrinsics(SEVEN_SCENES_INTRINSICS, width=w, height=h)
 
     def decode(ref: _FrameRef) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
         color_path, depth_path = ref.payload

@@ -37,6 +37,7 @@ from strive.record.frames import (
     interpolate_pose,
     load_camera_file,
     no_frames_error,
+    scaled_vga_intrinsics,
 )
 
 __all__ = ["TUM_DEFAULT_INTRINSICS", "camera_yaml", "is_tum_folder", "read_tum", "write_tum"]
@@ -190,9 +191,7 @@ def read_tum(
 
         first = _imread(refs[0].payload[0], cv2.IMREAD_UNCHANGED)
         h, w = first.shape[:2]
-        fx, fy, cx, cy = TUM_DEFAULT_INTRINSICS
-        sx, sy = w / 640.0, h / 480.0
-        cam = CameraIntrinsics(width=w, height=h, fx=fx * sx, fy=fy * sy, cx=cx * sx, cy=cy * sy)
+        cam = scaled_vga_intrinsics(TUM_DEFAULT_INTRINSICS, width=w, height=h)
     keyframes = None
     meta = root / "strive.json"
     if meta.is_file():
