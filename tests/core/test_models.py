@@ -69,13 +69,13 @@ def test_nodes_update_by_copy() -> None:
         (lambda: ObjectNode(id=0, label="a", confidence=1.5, position=(0, 0, 0)), "confidence"),
         (
             lambda: ObjectNode(id=0, label="a", confidence=0.5, position=(0, math.inf, 0)),
-            "vector must be finite",
+            "position must be finite",
         ),
         (
             lambda: ObjectNode(
                 id=0, label="a", confidence=0.5, position=(0, 0, 0), size=(math.nan, 0, 0)
             ),
-            "vector must be finite",
+            "size must be finite",
         ),
         (
             lambda: ObjectNode(id=0, label="a", confidence=0.5, position=(0, 0, 0), n_points=-1),

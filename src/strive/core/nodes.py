@@ -10,8 +10,9 @@ True
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, ValidationInfo, model_validator
 
 from strive.core._model import FrozenModel
 
@@ -27,9 +28,14 @@ __all__ = [
 Vec3 = tuple[float, float, float]
 
 
-def _finite(v: tuple[float, ...], name: str) -> None:
+def _check_finite(v: Vec3, info: ValidationInfo) -> Vec3:
     if not all(math.isfinite(c) for c in v):
-        raise ValueError(f"{name} must be finite; got {v}")
+        raise ValueError(f"{info.field_name} must be finite; got {v}")
+    return v
+
+
+#: A 3-vector of metres whose validation error names the field when a coordinate is not finite.
+_FiniteVec3 = Annotated[Vec3, AfterValidator(_check_finite)]
 
 
 class ObjectNode(FrozenModel):
@@ -62,20 +68,14 @@ class ObjectNode(FrozenModel):
     id: int = Field(ge=0)
     label: str
     confidence: float = Field(ge=0.0, le=1.0)
-    position: Vec3
-    size: Vec3 = (0.0, 0.0, 0.0)
+    position: _FiniteVec3
+    size: _FiniteVec3 = (0.0, 0.0, 0.0)
     label_votes: dict[str, float] = Field(default_factory=dict)
     n_points: int = Field(default=0, ge=0)
     n_observations: int = Field(default=1, ge=0)
     first_seen_step: int = 0
     last_seen_step: int = 0
     rejected: bool = False
-
-    @field_validator("position", "size")
-    @classmethod
-    def _check_vec(cls, v: Vec3) -> Vec3:
-        _finite(v, "vector")
-        return v
 
 
 class ViewpointNode(FrozenModel):
@@ -100,18 +100,12 @@ class ViewpointNode(FrozenModel):
     """
 
     id: int = Field(ge=0)
-    position: Vec3
+    position: _FiniteVec3
     visited: bool = False
     has_frontier: bool = False
     has_true_frontier: bool = False
     frontier_cells: int = Field(default=0, ge=0)
     created_step: int = 0
-
-    @field_validator("position")
-    @classmethod
-    def _check_vec(cls, v: Vec3) -> Vec3:
-        _finite(v, "position")
-        return v
 
 
 class RoomNode(FrozenModel):
