@@ -19,9 +19,16 @@ from __future__ import annotations
 import ast
 import json
 import re
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+)
 
 from strive.core.errors import VLMResponseError
 
@@ -74,29 +81,25 @@ def _to_text(v: Any) -> Any:
     return v
 
 
+#: The lenient field types of the replies: what the model wrote, converted before validation.
+_Text = Annotated[str, BeforeValidator(_to_text)]
+_Index = Annotated[int, BeforeValidator(_to_int)]
+_YesNo = Annotated[bool, BeforeValidator(_to_bool)]
+
+
 class ReplyModel(BaseModel):
     """Base of the reply models: unknown keys are ignored, ``steps``/``reason`` become text."""
 
     model_config = ConfigDict(frozen=True, extra="ignore")
 
-    steps: str = ""
-    reason: str = ""
-
-    @field_validator("steps", "reason", mode="before")
-    @classmethod
-    def _text(cls, v: Any) -> Any:
-        return _to_text(v)
+    steps: _Text = ""
+    reason: _Text = ""
 
 
 class _IndexChoiceReply(ReplyModel):
     """A reply whose ``final_answer`` is the index of one of the listed candidates."""
 
-    final_answer: int
-
-    @field_validator("final_answer", mode="before")
-    @classmethod
-    def _int(cls, v: Any) -> Any:
-        return _to_int(v)
+    final_answer: _Index
 
 
 class RoomChoiceReply(_IndexChoiceReply):
@@ -110,24 +113,14 @@ class ViewpointChoiceReply(_IndexChoiceReply):
 class EarlyStopReply(ReplyModel):
     """Early-stop reply: keep exploring the room's inner frontiers (``True``) or stop."""
 
-    continue_exploring: bool
-
-    @field_validator("continue_exploring", mode="before")
-    @classmethod
-    def _bool(cls, v: Any) -> Any:
-        return _to_bool(v)
+    continue_exploring: _YesNo
 
 
 class VerificationReply(ReplyModel):
     """Verification reply: the boxed object is (``True``) or is not the target."""
 
-    is_target: bool
+    is_target: _YesNo
     confidence: float | None = Field(default=None, ge=0.0, le=1.0)
-
-    @field_validator("is_target", mode="before")
-    @classmethod
-    def _bool(cls, v: Any) -> Any:
-        return _to_bool(v)
 
     @field_validator("confidence", mode="before")
     @classmethod
