@@ -45,7 +45,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, TypedDict, Unpack
+from typing import Any, ClassVar, Literal, TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -341,6 +341,9 @@ class _Client:
 
     provider = "abstract"
     extra = "vlm"
+    #: Where the SDK's response object keeps the usage record, the prompt and completion token
+    #: counts in it, and the model name (read by :meth:`_reply`).
+    _reply_fields: ClassVar[tuple[str, str, str, str]]
 
     def __init__(
         self,
@@ -404,6 +407,17 @@ class _Client:
         raise NotImplementedError
 
     # shared -----------------------------------------------------------------------------
+    def _reply(self, resp: Any, text: str) -> _Reply:
+        """``text`` with the token counts and model name of ``resp`` (``None`` where absent)."""
+        usage_field, prompt_field, completion_field, model_field = self._reply_fields
+        usage = getattr(resp, usage_field, None)
+        return _Reply(
+            text=text,
+            prompt_tokens=getattr(usage, prompt_field, None),
+            completion_tokens=getattr(usage, completion_field, None),
+            model=str(getattr(resp, model_field, "") or self.model),
+        )
+
     def _scrub(self, text: str) -> str:
         key = self._api_key
         if key and key != "not-needed" and len(key) >= 4:
@@ -572,6 +586,7 @@ class OpenAICompatibleVLM(_Client):
 
     provider = "openai"
     extra = "openai"
+    _reply_fields = ("usage", "prompt_tokens", "completion_tokens", "model")
 
     def __init__(
         self,
@@ -630,14 +645,7 @@ class OpenAICompatibleVLM(_Client):
         choices = getattr(resp, "choices", None)
         if not choices:
             raise _Malformed("no choices in the reply")
-        text = choices[0].message.content or ""
-        usage = getattr(resp, "usage", None)
-        return _Reply(
-            text=text,
-            prompt_tokens=getattr(usage, "prompt_tokens", None),
-            completion_tokens=getattr(usage, "completion_tokens", None),
-            model=str(getattr(resp, "model", "") or self.model),
-        )
+        return self._reply(resp, choices[0].message.content or "")
 
     def _classify(self, exc: BaseException) -> _Failure | None:
         import openai
@@ -664,6 +672,12 @@ class GeminiVLM(_Client):
 
     provider = "gemini"
     extra = "gemini"
+    _reply_fields = (
+        "usage_metadata",
+        "prompt_token_count",
+        "candidates_token_count",
+        "model_version",
+    )
 
     def __init__(
         self,
@@ -716,13 +730,7 @@ class GeminiVLM(_Client):
             text = resp.text or ""
         except (ValueError, AttributeError) as exc:
             raise _Malformed(f"reply has no text ({exc})") from None
-        usage = getattr(resp, "usage_metadata", None)
-        return _Reply(
-            text=text,
-            prompt_tokens=getattr(usage, "prompt_token_count", None),
-            completion_tokens=getattr(usage, "candidates_token_count", None),
-            model=str(getattr(resp, "model_version", "") or self.model),
-        )
+        return self._reply(resp, text)
 
     def _classify(self, exc: BaseException) -> _Failure | None:
         from google.genai import errors
