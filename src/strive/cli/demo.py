@@ -22,15 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from strive.cli._common import staged_output
+from strive.cli._common import POLICIES, add_episode_options, add_vlm_options, staged_output
 
 __all__ = ["add_parser", "draw_episode_map", "episode_decisions", "run", "write_episode_replay"]
 
 logger = logging.getLogger(__name__)
 
-_DETECTORS = ("perfect", "realistic")
-_VLMS = ("offline", "openai", "gemini")
-_POLICIES = ("strive", "viewpoint", "frontier")
 #: The targets the built-in simulator places (HM3D ObjectNav categories).
 _SIM_TARGETS = ("bed", "chair", "plant", "sofa", "toilet", "tv_monitor")
 
@@ -61,44 +58,20 @@ def add_parser(sub: Any) -> None:
         help=f"target category: {', '.join(_SIM_TARGETS)}, or a synonym in any case "
         "(Toilet, couch, TV); default: drawn by the seed",
     )
-    p.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        metavar="S",
-        help="seed of house, episode and detector noise (default 0)",
-    )
-    p.add_argument(
-        "--detector",
-        choices=_DETECTORS,
-        default="realistic",
-        help="simulated detector: perfect (ground truth) or realistic (misses, false "
+    add_episode_options(
+        p,
+        seed_help="seed of house, episode and detector noise (default 0)",
+        detector_help="simulated detector: perfect (ground truth) or realistic (misses, false "
         "positives, noisy scores); default realistic",
+        steps_help="step budget of the episode (default 500)",
     )
-    p.add_argument(
-        "--vlm",
-        choices=_VLMS,
-        default="offline",
-        help="who answers the policy's questions: offline (built-in commonsense reasoner, no "
-        "API key), openai (any OpenAI-compatible server) or gemini; default offline",
-    )
-    p.add_argument("--model", metavar="NAME", help="VLM model name (recorded with the result)")
-    p.add_argument(
-        "--base-url", metavar="URL", help="VLM server base URL (OpenAI-compatible or Gemini)"
-    )
+    add_vlm_options(p, base_url_help="VLM server base URL (OpenAI-compatible or Gemini)")
     p.add_argument(
         "--policy",
-        choices=_POLICIES,
+        choices=POLICIES,
         default="strive",
         help="strive (two-stage room then frontier policy), viewpoint (VLM picks viewpoints) "
         "or frontier (nearest frontier, no VLM); default strive",
-    )
-    p.add_argument(
-        "--max-steps",
-        type=int,
-        default=500,
-        metavar="N",
-        help="step budget of the episode (default 500)",
     )
     p.add_argument(
         "--replay",

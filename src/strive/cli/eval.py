@@ -7,6 +7,8 @@ import signal
 import sys
 from typing import Any
 
+from strive.cli._common import POLICIES, add_episode_options, add_vlm_options
+
 __all__ = ["add_parser", "run"]
 
 
@@ -32,7 +34,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--policy",
         action="append",
-        choices=("strive", "viewpoint", "frontier"),
+        choices=POLICIES,
         dest="policies",
         help="policy to run; repeat for several (default: all three)",
     )
@@ -59,13 +61,6 @@ def add_parser(sub: Any) -> None:
         "(docs/noise.md); ideal: perfect motion, pose and depth",
     )
     p.add_argument(
-        "--detector",
-        choices=("perfect", "realistic"),
-        default="realistic",
-        help="simulated detector: realistic (default; misses, confusions, false positives, "
-        "open-vocabulary labels) or perfect",
-    )
-    p.add_argument(
         "--success-distance",
         type=float,
         default=1.0,
@@ -85,27 +80,17 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--ray-address", metavar="ADDR", help="Ray cluster address (default: start a local Ray)"
     )
-    p.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        metavar="S",
-        help="draws the episodes and seeds the bootstrap (default 0)",
+    add_episode_options(
+        p,
+        seed_help="draws the episodes and seeds the bootstrap (default 0)",
+        detector_help="simulated detector: realistic (default; misses, confusions, false "
+        "positives, open-vocabulary labels) or perfect",
+        steps_help="step budget per episode (default 500)",
     )
-    p.add_argument(
-        "--vlm",
-        choices=("offline", "openai", "gemini"),
-        default="offline",
-        help="VLM: offline reasoner (default, no network), an OpenAI-compatible server or Gemini",
-    )
-    p.add_argument("--model", metavar="NAME", help="VLM model name (default per --vlm)")
-    p.add_argument(
-        "--base-url",
-        metavar="URL",
-        help="API root of the VLM server; a server that cannot be reached fails the run at once",
-    )
-    p.add_argument(
-        "--max-steps", type=int, default=500, metavar="N", help="step budget per episode (500)"
+    add_vlm_options(
+        p,
+        base_url_help="API root of the VLM server; a server that cannot be reached fails the "
+        "run at once",
     )
     p.add_argument(
         "--procedural-houses",
@@ -125,6 +110,23 @@ def add_parser(sub: Any) -> None:
     )
 
 
+#: The options that are :class:`~strive.eval.EvalConfig` fields of the same name and value.
+_SAME_NAMED = (
+    "episodes",
+    "detector",
+    "noise",
+    "difficulty",
+    "seed",
+    "workers",
+    "backend",
+    "ray_address",
+    "vlm",
+    "model",
+    "base_url",
+    "max_steps",
+)
+
+
 def _terminate(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -137,27 +139,12 @@ def run(args: argparse.Namespace) -> int:
     from strive.vlm.clients import check_reachable
     from strive.vlm.stats import statistics_info
 
-    policies = (
-        tuple(dict.fromkeys(args.policies))
-        if args.policies
-        else ("strive", "viewpoint", "frontier")
-    )
+    policies = tuple(dict.fromkeys(args.policies)) if args.policies else POLICIES
     check_int(args.procedural_houses, "--procedural-houses", minimum=1)
     config = EvalConfig(
-        episodes=args.episodes,
+        **{name: getattr(args, name) for name in _SAME_NAMED},
         policies=policies,
-        detector=args.detector,
-        noise=args.noise,
-        difficulty=args.difficulty,
         ablate=tuple(dict.fromkeys(args.ablate)),
-        seed=args.seed,
-        workers=args.workers,
-        backend=args.backend,
-        ray_address=args.ray_address,
-        vlm=args.vlm,
-        model=args.model,
-        base_url=args.base_url,
-        max_steps=args.max_steps,
         vlm_factory=make_vlm,
         statistics=statistics_info(),
         success_distance_m=args.success_distance,
