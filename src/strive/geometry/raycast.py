@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from strive.core.checks import check_array, check_int, check_positive
 from strive.core.errors import InputError
 
-__all__ = ["cast_rays", "line_cells", "line_of_sight", "lines_of_sight"]
+__all__ = ["cast_rays", "free_at", "line_cells", "line_of_sight", "lines_of_sight"]
 
 
 def _grid(free: ArrayLike) -> NDArray[np.bool_]:
@@ -81,7 +81,6 @@ def lines_of_sight(
     out = np.zeros(n, dtype=bool)
     if n == 0:
         return out
-    h, w = g.shape
     length = np.hypot(*(b - a).T)
     # Each segment gets its own samples t = k / m_i (k = 0..m_i), so the answer for a segment
     # never depends on the other segments of the batch; shorter segments repeat their end point
@@ -94,13 +93,27 @@ def lines_of_sight(
         k_max = int(m[idx].max())
         t = np.minimum(np.arange(k_max + 1)[None, :] / m[idx][:, None], 1.0)
         pts = a[idx, None, :] + (b[idx] - a[idx])[:, None, :] * t[:, :, None]
-        r = np.rint(pts[..., 0]).astype(np.int64)
-        c = np.rint(pts[..., 1]).astype(np.int64)
-        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
-        vals = np.zeros(r.shape, dtype=bool)
-        vals[inside] = g[r[inside], c[inside]]
-        out[idx] = vals.all(axis=1)
+        out[idx] = free_at(g, pts).all(axis=1)
     return out
+
+
+def free_at(free: NDArray[np.bool_], points_rc: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether each fractional ``(row, col)`` sample rounds to a free in-bounds cell of ``free``.
+
+    ``free`` has shape (H, W); ``points_rc`` has shape (..., 2) and the result its shape
+    without the last axis. No input is modified.
+
+    >>> free = np.ones((3, 3), dtype=bool)
+    >>> free_at(free, np.array([[0.2, 0.0], [2.4, 1.6], [3.0, 0.0]]))
+    array([ True,  True, False])
+    """
+    r = np.rint(points_rc[..., 0]).astype(np.int64)
+    c = np.rint(points_rc[..., 1]).astype(np.int64)
+    h, w = free.shape
+    inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+    vals = np.zeros(r.shape, dtype=bool)
+    vals[inside] = free[r[inside], c[inside]]
+    return vals
 
 
 def cast_rays(
@@ -142,13 +155,7 @@ def cast_rays(
     s = np.arange(0.0, rng_max + 1e-9, step)
     rr = o[0] + np.sin(angles)[:, None] * s[None, :]
     cc = o[1] + np.cos(angles)[:, None] * s[None, :]
-    ri = np.rint(rr).astype(np.int64)
-    ci = np.rint(cc).astype(np.int64)
-    h, w = g.shape
-    inside = (ri >= 0) & (ri < h) & (ci >= 0) & (ci < w)
-    ok = np.zeros(ri.shape, dtype=bool)
-    ok[inside] = g[ri[inside], ci[inside]]
-    blocked = ~ok
+    blocked = ~free_at(g, np.stack([rr, cc], axis=-1))
     first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), s.size)
     ranges = np.where(first > 0, s[np.maximum(first - 1, 0)], 0.0)
     ranges = np.where(first == s.size, s[-1], ranges)

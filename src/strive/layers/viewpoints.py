@@ -53,7 +53,7 @@ from strive.core.errors import InputError
 from strive.core.grid import GridSpec
 from strive.core.nodes import ViewpointEdge, ViewpointNode
 from strive.geometry.grid import cell_to_world, cells_in_bounds, world_to_cell
-from strive.geometry.raycast import lines_of_sight
+from strive.geometry.raycast import free_at, lines_of_sight
 from strive.layers.cliques import (
     DEFAULT_MAX_STEPS,
     clique_partition,
@@ -276,12 +276,7 @@ def _ray_ranges(
     sin, cos = np.sin(angles), np.cos(angles)
     rr = origins[:, 0, None, None] + sin[None, :, None] * s[None, None, :]
     cc = origins[:, 1, None, None] + cos[None, :, None] * s[None, None, :]
-    ri = np.rint(rr).astype(np.int64)
-    ci = np.rint(cc).astype(np.int64)
-    h, w = free.shape
-    inside = (ri >= 0) & (ri < h) & (ci >= 0) & (ci < w)
-    ok = np.zeros(ri.shape, dtype=bool)
-    ok[inside] = free[ri[inside], ci[inside]]
+    ok = free_at(free, np.stack([rr, cc], axis=-1))
     ok &= s[None, None, :] <= radii_cells[:, None, None] + 1e-9
     blocked = ~ok
     first = np.where(blocked.any(axis=2), blocked.argmax(axis=2), s.size)
@@ -835,18 +830,12 @@ def _los_chunked(
     af, bf = a.astype(np.float64), b.astype(np.float64)
     length = np.hypot(*(bf - af).T)
     order = np.argsort(length)
-    h, w = free.shape
     for lo in range(0, n, chunk):
         idx = order[lo : lo + chunk]
         k = math.ceil(float(length[idx].max()) / step_cells) + 1
         t = np.linspace(0.0, 1.0, k + 1)
         pts = af[idx, None, :] + (bf[idx] - af[idx])[:, None, :] * t[None, :, None]
-        r = np.rint(pts[..., 0]).astype(np.int64)
-        c = np.rint(pts[..., 1]).astype(np.int64)
-        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
-        vals = np.zeros(r.shape, dtype=bool)
-        vals[inside] = free[r[inside], c[inside]]
-        out[idx] = vals.all(axis=1)
+        out[idx] = free_at(free, pts).all(axis=1)
     return out
 
 
