@@ -32,6 +32,7 @@ __all__ = [
     "associate_stamps",
     "check_depth_scale",
     "depth_from_raw",
+    "depth_to_raw",
     "interpolate_pose",
     "load_camera_file",
     "no_frames_error",
@@ -368,3 +369,18 @@ def depth_from_raw(raw: NDArray[Any], *, units_per_m: float) -> NDArray[np.float
     with np.errstate(invalid="ignore"):
         out[~np.isfinite(out) | (out <= 0)] = np.nan
     return out
+
+
+def depth_to_raw(depth_m: NDArray[Any], *, units_per_m: float) -> NDArray[np.uint16]:
+    """A 16-bit raw depth image from metres: ``round(depth_m × units_per_m)``.
+
+    The inverse of :func:`depth_from_raw`: NaN, non-positive and out-of-range depths (65535
+    units or more) become 0, "no measurement".
+
+    >>> depth_to_raw(np.array([[np.nan, 1.0, 20.0]]), units_per_m=5000).tolist()
+    [[0, 5000, 0]]
+    """
+    d = np.asarray(depth_m, dtype=np.float64) * units_per_m
+    with np.errstate(invalid="ignore"):
+        raw = np.where(np.isfinite(d) & (d > 0) & (d < 65534.5), np.rint(d), 0)
+    return raw.astype(np.uint16)

@@ -29,6 +29,7 @@ from strive.record.frames import (
     _FrameRef,
     check_depth_scale,
     depth_from_raw,
+    depth_to_raw,
     load_camera_file,
     no_frames_error,
     scaled_vga_intrinsics,
@@ -182,11 +183,6 @@ def write_frame_folder(
         stem = root / f"frame-{f.index:06d}"
         if not cv2.imwrite(f"{stem}.color.png", np.ascontiguousarray(f.rgb[..., ::-1])):
             raise FileFormatError(f"{stem}.color.png: cannot write")
-        d = np.asarray(f.depth, dtype=np.float64) * scale
-        with np.errstate(invalid="ignore"):
-            raw = np.where(np.isfinite(d) & (d > 0) & (d < 65534.5), np.rint(d), 0).astype(
-                np.uint16
-            )
-        cv2.imwrite(f"{stem}.depth.png", raw)
+        cv2.imwrite(f"{stem}.depth.png", depth_to_raw(f.depth, units_per_m=scale))
         np.savetxt(f"{stem}.pose.txt", f.camera2world.matrix, fmt="%.9f")
     return root

@@ -40,6 +40,7 @@ from strive.record.frames import (
     _FrameRef,
     associate_stamps,
     depth_from_raw,
+    depth_to_raw,
     interpolate_pose,
     load_camera_file,
     no_frames_error,
@@ -595,10 +596,7 @@ def write_rosbag(
             if enc == "32FC1":
                 d = np.ascontiguousarray(f.depth, dtype="<f4")
             else:
-                mm = np.asarray(f.depth, dtype=np.float64) * 1000.0
-                with np.errstate(invalid="ignore"):
-                    raw16 = np.where(np.isfinite(mm) & (mm > 0) & (mm < 65534.5), np.rint(mm), 0)
-                d = np.ascontiguousarray(raw16, dtype="<u2")
+                d = np.ascontiguousarray(depth_to_raw(f.depth, units_per_m=1000.0), dtype="<u2")
             dmsg = _image_msg(Image, hdr, d, "32FC1" if enc == "32FC1" else "16UC1")
             info = Info(
                 header=hdr,

@@ -34,6 +34,7 @@ from strive.record.frames import (
     associate_stamps,
     check_depth_scale,
     depth_from_raw,
+    depth_to_raw,
     interpolate_pose,
     load_camera_file,
     no_frames_error,
@@ -261,12 +262,7 @@ def write_tum(
         rgb_name, depth_name = f"rgb/{stamp}.png", f"depth/{stamp}.png"
         if not cv2.imwrite(str(root / rgb_name), np.ascontiguousarray(f.rgb[..., ::-1])):
             raise FileFormatError(f"{root / rgb_name}: cannot write")
-        d = np.asarray(f.depth, dtype=np.float64) * scale
-        with np.errstate(invalid="ignore"):
-            raw = np.where(np.isfinite(d) & (d > 0) & (d < 65534.5), np.rint(d), 0).astype(
-                np.uint16
-            )
-        if not cv2.imwrite(str(root / depth_name), raw):
+        if not cv2.imwrite(str(root / depth_name), depth_to_raw(f.depth, units_per_m=scale)):
             raise FileFormatError(f"{root / depth_name}: cannot write")
         rgb_lines.append(f"{stamp} {rgb_name}")
         depth_lines.append(f"{stamp} {depth_name}")
