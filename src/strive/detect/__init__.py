@@ -12,14 +12,14 @@ Nothing heavy is imported until a detector is made.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 from strive.core.checks import check_option
 
 __all__ = ["DETECTOR_NAMES", "DetectorName", "make_detector"]
 
 DetectorName = Literal["grounding-dino", "owlv2"]
-DETECTOR_NAMES: tuple[DetectorName, ...] = ("grounding-dino", "owlv2")
+DETECTOR_NAMES: tuple[DetectorName, ...] = get_args(DetectorName)
 
 
 def make_detector(

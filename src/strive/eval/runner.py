@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -64,10 +64,10 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 Backend = Literal["local", "ray"]
-BACKENDS: tuple[Backend, ...] = ("local", "ray")
+BACKENDS: tuple[Backend, ...] = get_args(Backend)
 
 Ablation = Literal["early_stop", "penalty", "verification", "room_selection"]
-ABLATIONS: tuple[Ablation, ...] = ("early_stop", "penalty", "verification", "room_selection")
+ABLATIONS: tuple[Ablation, ...] = get_args(Ablation)
 
 #: ``settings.json`` keys that change results; a rerun must match them (DESIGN.md §9).
 RESULT_KEYS: tuple[str, ...] = (

@@ -36,7 +36,7 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -70,7 +70,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 EdgeFallback = Literal["closest_visible_or_closest", "closest_visible", "none"]
-_FALLBACKS: tuple[EdgeFallback, ...] = ("closest_visible_or_closest", "closest_visible", "none")
+_FALLBACKS: tuple[EdgeFallback, ...] = get_args(EdgeFallback)
 
 
 class ObjectConfig(FrozenModel):

@@ -17,7 +17,7 @@ import logging
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -41,7 +41,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 RecordFormat = Literal["tum", "mcap"]
-RECORD_FORMATS: tuple[RecordFormat, ...] = ("tum", "mcap")
+RECORD_FORMATS: tuple[RecordFormat, ...] = get_args(RecordFormat)
 #: Seconds between recorded frames (a virtual 10 Hz clock starting at 1 s).
 FRAME_PERIOD_S = 0.1
 

@@ -42,7 +42,7 @@ import math
 from collections.abc import Sequence
 from functools import lru_cache
 from importlib import resources
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,7 +67,7 @@ __all__ = [
 ]
 
 DetectorProfile = Literal["perfect", "realistic"]
-PROFILES: tuple[DetectorProfile, ...] = ("perfect", "realistic")
+PROFILES: tuple[DetectorProfile, ...] = get_args(DetectorProfile)
 
 #: The AI2-THOR object types (asset database) plus those the procedural generator uses.
 _THOR_TYPES = [

@@ -36,7 +36,7 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -76,7 +76,7 @@ __all__ = [
 
 
 Difficulty = Literal["any", "hard"]
-DIFFICULTIES: tuple[Difficulty, ...] = ("any", "hard")
+DIFFICULTIES: tuple[Difficulty, ...] = get_args(Difficulty)
 
 #: A hard episode's house has at least this many rooms ...
 HARD_MIN_ROOMS = 4

@@ -41,7 +41,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 NoiseLevel = Literal["ideal", "realistic"]
-NOISE_LEVELS: tuple[NoiseLevel, ...] = ("ideal", "realistic")
+NOISE_LEVELS: tuple[NoiseLevel, ...] = get_args(NoiseLevel)
 
 
 class ActuationModel(FrozenModel):

@@ -35,7 +35,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -649,7 +649,7 @@ def _prune_blocking(
 
 
 BuildingKind = Literal["home", "office"]
-BUILDING_KINDS: tuple[BuildingKind, ...] = ("home", "office")
+BUILDING_KINDS: tuple[BuildingKind, ...] = get_args(BuildingKind)
 
 
 def _widths(total: float, n: int, rng: np.random.Generator) -> list[float]:
