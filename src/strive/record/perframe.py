@@ -29,8 +29,10 @@ from strive.record.frames import (
     _FrameRef,
     check_depth_scale,
     depth_from_raw,
+    depth_to_raw,
     load_camera_file,
     no_frames_error,
+    scaled_vga_intrinsics,
 )
 
 __all__ = ["SEVEN_SCENES_INTRINSICS", "is_frame_folder", "read_frame_folder", "write_frame_folder"]
@@ -135,9 +137,7 @@ def read_frame_folder(
             cy=float(k[1, 2]),
         )
     else:
-        fx, fy, cx, cy = SEVEN_SCENES_INTRINSICS
-        sx, sy = w / 640.0, h / 480.0
-        cam = CameraIntrinsics(width=w, height=h, fx=fx * sx, fy=fy * sy, cx=cx * sx, cy=cy * sy)
+        cam = scaled_vga_intrinsics(SEVEN_SCENES_INTRINSICS, width=w, height=h)
 
     def decode(ref: _FrameRef) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
         color_path, depth_path = ref.payload
@@ -183,11 +183,6 @@ def write_frame_folder(
         stem = root / f"frame-{f.index:06d}"
         if not cv2.imwrite(f"{stem}.color.png", np.ascontiguousarray(f.rgb[..., ::-1])):
             raise FileFormatError(f"{stem}.color.png: cannot write")
-        d = np.asarray(f.depth, dtype=np.float64) * scale
-        with np.errstate(invalid="ignore"):
-            raw = np.where(np.isfinite(d) & (d > 0) & (d < 65534.5), np.rint(d), 0).astype(
-                np.uint16
-            )
-        cv2.imwrite(f"{stem}.depth.png", raw)
+        cv2.imwrite(f"{stem}.depth.png", depth_to_raw(f.depth, units_per_m=scale))
         np.savetxt(f"{stem}.pose.txt", f.camera2world.matrix, fmt="%.9f")
     return root

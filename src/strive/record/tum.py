@@ -34,9 +34,11 @@ from strive.record.frames import (
     associate_stamps,
     check_depth_scale,
     depth_from_raw,
+    depth_to_raw,
     interpolate_pose,
     load_camera_file,
     no_frames_error,
+    scaled_vga_intrinsics,
 )
 
 __all__ = ["TUM_DEFAULT_INTRINSICS", "camera_yaml", "is_tum_folder", "read_tum", "write_tum"]
@@ -190,9 +192,7 @@ def read_tum(
 
         first = _imread(refs[0].payload[0], cv2.IMREAD_UNCHANGED)
         h, w = first.shape[:2]
-        fx, fy, cx, cy = TUM_DEFAULT_INTRINSICS
-        sx, sy = w / 640.0, h / 480.0
-        cam = CameraIntrinsics(width=w, height=h, fx=fx * sx, fy=fy * sy, cx=cx * sx, cy=cy * sy)
+        cam = scaled_vga_intrinsics(TUM_DEFAULT_INTRINSICS, width=w, height=h)
     keyframes = None
     meta = root / "strive.json"
     if meta.is_file():
@@ -262,12 +262,7 @@ def write_tum(
         rgb_name, depth_name = f"rgb/{stamp}.png", f"depth/{stamp}.png"
         if not cv2.imwrite(str(root / rgb_name), np.ascontiguousarray(f.rgb[..., ::-1])):
             raise FileFormatError(f"{root / rgb_name}: cannot write")
-        d = np.asarray(f.depth, dtype=np.float64) * scale
-        with np.errstate(invalid="ignore"):
-            raw = np.where(np.isfinite(d) & (d > 0) & (d < 65534.5), np.rint(d), 0).astype(
-                np.uint16
-            )
-        if not cv2.imwrite(str(root / depth_name), raw):
+        if not cv2.imwrite(str(root / depth_name), depth_to_raw(f.depth, units_per_m=scale)):
             raise FileFormatError(f"{root / depth_name}: cannot write")
         rgb_lines.append(f"{stamp} {rgb_name}")
         depth_lines.append(f"{stamp} {depth_name}")
