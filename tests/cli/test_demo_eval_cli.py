@@ -95,3 +95,47 @@ def test_eval_small_run_prints_a_table_and_writes_the_summary(tmp_path: Path) ->
     assert list(summary["policies"]) == ["frontier", "strive"]
     assert "frontier" in r.stdout
     assert (out / "summary.png").exists()
+
+
+@pytest.mark.parametrize("bad", ["3-2", "1-4", "12-30", "big", "4-x"])
+def test_eval_bad_procedural_rooms_exit_2_with_one_line(tmp_path: Path, bad: str) -> None:
+    out = tmp_path / "eval"
+    r = _strive("eval", "--episodes", "1", "--procedural-rooms", bad, "--out", str(out))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "--procedural-rooms" in lines[0] and repr(bad) in lines[0]
+    assert not out.exists()
+
+
+def test_room_range_reads_min_max_and_a_single_count() -> None:
+    from strive.cli.eval import room_range
+
+    assert room_range("12-25", "--procedural-rooms") == (12, 25)
+    assert room_range("8", "--procedural-rooms") == (8, 8)
+
+
+def test_eval_large_procedural_buildings_are_drawn_in_the_range(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    r = _strive(
+        "eval",
+        "--episodes",
+        "1",
+        "--policy",
+        "frontier",
+        "--max-steps",
+        "5",
+        "--procedural-houses",
+        "1",
+        "--procedural-rooms",
+        "14-14",
+        "--out",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["procedural_rooms"] == [14, 14]
+    from strive.eval import HouseSource
+
+    house = HouseSource(procedural_houses=1, procedural_rooms=(14, 14)).load(0)
+    assert sum(1 for r in house.rooms if r.room_type != "Corridor") == 14

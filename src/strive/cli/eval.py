@@ -101,6 +101,13 @@ def add_parser(sub: Any) -> None:
         help="number of procedural houses when --houses is not given (default 8)",
     )
     p.add_argument(
+        "--procedural-rooms",
+        default="6-10",
+        metavar="MIN-MAX",
+        help="room count of the procedural houses, drawn per house in MIN-MAX (2-25, default "
+        "6-10); above 10 rooms a house is a large home or office along corridors",
+    )
+    p.add_argument(
         "--overwrite",
         action="store_true",
         help="delete the results of an earlier run in DIR first (needed when the settings "
@@ -128,6 +135,29 @@ _SAME_NAMED = (
 )
 
 
+def room_range(text: str, name: str) -> tuple[int, int]:
+    """``"MIN-MAX"`` (or ``"N"``) as ``(MIN, MAX)`` room counts of procedural houses.
+
+    Raises
+    ------
+    InputError
+        Not two integers with ``2 <= MIN <= MAX <= 25``.
+    """
+    from strive.core.errors import InputError
+
+    lo, sep, hi = str(text).partition("-")
+    try:
+        a = int(lo)
+        b = int(hi) if sep else a
+    except ValueError:
+        raise InputError(
+            f"{name} must be MIN-MAX room counts such as 12-25; got {text!r}"
+        ) from None
+    if not 2 <= a <= b <= 25:
+        raise InputError(f"{name} must satisfy 2 <= MIN <= MAX <= 25; got {text!r}")
+    return a, b
+
+
 def _terminate(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -153,7 +183,11 @@ def run(args: argparse.Namespace) -> int:
     if config.vlm != "offline" and config.base_url:
         # fail within seconds, before anything is written, when the server cannot be reached
         check_reachable(config.base_url, provider=config.vlm)
-    source = HouseSource(paths=tuple(args.houses or ()), procedural_houses=args.procedural_houses)
+    source = HouseSource(
+        paths=tuple(args.houses or ()),
+        procedural_houses=args.procedural_houses,
+        procedural_rooms=room_range(args.procedural_rooms, "--procedural-rooms"),
+    )
     source.count()  # fail early on bad paths, before anything is written
     # SIGTERM ends the run like Ctrl-C: workers stopped, finished episodes kept
     signal.signal(signal.SIGTERM, _terminate)
