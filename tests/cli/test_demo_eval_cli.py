@@ -104,7 +104,8 @@ def test_eval_bad_procedural_rooms_exit_2_with_one_line(tmp_path: Path, bad: str
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
-    assert "--procedural-rooms" in lines[0] and repr(bad) in lines[0]
+    assert "--procedural-rooms" in lines[0]
+    assert repr(bad) in lines[0]
     assert not out.exists()
 
 
