@@ -1,5 +1,6 @@
-"""A simulated episode recorded as a TUM folder and as MCAP, then built, reproduces the live
-episode's viewpoints and rooms, and its objects within 0.1 m."""
+"""A simulated episode recorded as MCAP, then built, reproduces the live episode's map,
+viewpoints and rooms exactly and its objects within 0.1 m; recorded as a TUM folder (depth in
+0.2 mm steps), its map up to one cell and its layers up to what one cell can change."""
 
 from __future__ import annotations
 
@@ -44,7 +45,20 @@ def episode() -> dict[str, Any]:
     return {"house": house, "episode": ep, "outcome": out}
 
 
-def _same_layers(live: SceneGraph, built: SceneGraph, *, exact_depth: bool) -> None:
+def _same_objects(live: SceneGraph, built: SceneGraph) -> None:
+    live_objs = [o for o in live.objects if not o.rejected]
+    assert len(built.objects) == len(live.objects)
+    for o in live_objs:
+        d = min(
+            np.hypot(o.position[0] - b.position[0], o.position[1] - b.position[1])
+            for b in built.objects
+            if b.label == o.label
+        )
+        assert d <= 0.1
+
+
+def _same_layers(live: SceneGraph, built: SceneGraph) -> None:
+    """32FC1 depth and float64 poses: the very same map, hence the very same layers."""
     from shapely.geometry import Polygon
 
     assert np.allclose(
@@ -55,18 +69,27 @@ def _same_layers(live: SceneGraph, built: SceneGraph, *, exact_depth: bool) -> N
     for a, b in zip(live.rooms, built.rooms, strict=True):
         pa, pb = Polygon(a.polygon), Polygon(b.polygon)
         assert pa.intersection(pb).area / pa.union(pb).area >= 0.95
-        if exact_depth:  # 32FC1 depth and float64 poses: the very same map
-            assert b.area_m2 == a.area_m2
-            assert b.polygon == a.polygon
-    live_objs = [o for o in live.objects if not o.rejected]
-    assert len(built.objects) == len(live.objects)
-    for o in live_objs:
-        d = min(
-            np.hypot(o.position[0] - b.position[0], o.position[1] - b.position[1])
-            for b in built.objects
-            if b.label == o.label
-        )
-        assert d <= 0.1
+        assert b.area_m2 == a.area_m2
+        assert b.polygon == a.polygon
+    _same_objects(live, built)
+
+
+def _close_layers(live: Any, built: Any) -> None:
+    """TUM depth comes in 0.2 mm steps: a wall surface that lies on a cell edge (the simulated
+    walls do) puts its hits in one cell or the next, so the map agrees up to one cell and the
+    layers built on it agree up to what one cell can change."""
+    from scipy.ndimage import binary_dilation
+
+    lm, bm = live.navigator.builder.map, built.builder.map
+    assert (lm.observed == bm.observed).mean() >= 0.98
+    assert (lm.free == bm.free).mean() >= 0.99
+    for a, b in ((lm.obstacle, bm.obstacle), (bm.obstacle, lm.obstacle)):
+        near = binary_dilation(b, np.ones((3, 3), bool))
+        assert (a & ~near).sum() <= 0.01 * a.sum()  # obstacles within one cell of each other
+    lg, bg = live.result.graph, built.graph
+    assert abs(len(bg.viewpoints) - len(lg.viewpoints)) <= 1
+    assert abs(len(bg.rooms) - len(lg.rooms)) <= 1
+    _same_objects(lg, bg)
 
 
 @pytest.mark.parametrize("fmt", ["tum", "mcap"])
@@ -97,7 +120,10 @@ def test_recorded_episode_rebuilds_the_live_graph(
     dets = load_detections(dest / "detections.jsonl", canonical=False)
     built = build_from_recording(rec, detections=dets, levelling=lev)
     assert built.keyframes_used
-    _same_layers(live, built.graph, exact_depth=fmt == "mcap")  # TUM depth is 0.2 mm steps
+    if fmt == "mcap":
+        _same_layers(live, built.graph)
+    else:
+        _close_layers(out, built)
 
 
 def test_demo_record_then_build(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
