@@ -79,3 +79,29 @@ def test_mask_errors() -> None:
         mask_to_polygons(np.ones((3, 3)), SPEC)
     with pytest.raises(InputError, match=r"^mask must have 2 dimensions"):
         mask_to_polygons(np.ones(3, dtype=bool), SPEC)
+
+
+def test_many_holes_stay_with_their_own_outline() -> None:
+    # Three rooms with 3, 5 and 7 one-cell speckle holes, and an island inside the first room's
+    # big hole: every hole is traced (exact areas) and lands in the polygon that encloses it.
+    spec = GridSpec(origin_xy=(0.5, -0.5), resolution_m=0.05, shape=(40, 60))
+    m = np.zeros(spec.shape, dtype=bool)
+    m[1:20, 1:28] = True
+    m[5:15, 5:15] = False  # the big hole
+    m[8:11, 8:11] = True  # an island inside it
+    m[22:39, 1:28] = True
+    m[1:39, 31:59] = True
+    holes = {0: [(2, 20), (17, 22), (3, 25)], 1: [(24, 3 + 4 * k) for k in range(5)]}
+    holes[2] = [(3 + 5 * k, 40) for k in range(7)]
+    for cells in holes.values():
+        for r, c in cells:
+            m[r, c] = False
+    polys = mask_to_polygons(m, spec)
+    cell = spec.cell_area_m2
+    by_cells = {round(p.area / cell): len(p.interiors) for p in polys}
+    big = 38 * 28 - 7
+    assert by_cells == {big: 7, 19 * 27 - 100 - 3: 4, 17 * 27 - 5: 5, 9: 0}
+    out = np.zeros(spec.shape, dtype=bool)
+    for p in polys:
+        out |= polygon_to_mask(p, spec)
+    np.testing.assert_array_equal(out, m)

@@ -50,30 +50,42 @@ def mask_to_polygons(
         Largest first.
     """
     import cv2
-    from shapely.geometry import Polygon
+    import shapely
 
     m = check_array(mask, "mask", ndim=2, dtype=bool)
-    # Upsample x2 so that cv2 traces pixel boundaries rather than pixel centres.
-    up = np.repeat(np.repeat(m, 2, axis=0), 2, axis=1).astype(np.uint8)
-    padded = np.pad(up, 1)
+    # Upsample x2 (into a 1-cell zero border) so that cv2 traces pixel boundaries rather than
+    # pixel centres.
+    h, w = m.shape
+    padded = np.zeros((2 * h + 2, 2 * w + 2), dtype=np.uint8)
+    padded[1:-1, 1:-1] = np.repeat(np.repeat(m, 2, axis=0), 2, axis=1)
     contours, hierarchy = cv2.findContours(padded, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
     if hierarchy is None:
         return []
-    res = spec.resolution_m
-    x0, y0 = spec.origin_xy
-
-    polys: list[Polygon] = []
+    # Rings in polygon order, each outline followed by its holes; all of them are mapped to cell
+    # corners in one pass and built by one shapely call (a floor's room holds hundreds of
+    # speckle holes: one numpy pass and one Polygon per ring cost as much as the segmentation).
     hier = hierarchy[0]
-    for i, cnt in enumerate(contours):
-        if hier[i][3] != -1 or len(cnt) < 3:
+    rings: list[int] = []
+    owner: list[int] = []
+    for i in np.flatnonzero(hier[:, 3] == -1).tolist():
+        if len(contours[i]) < 3:
             continue
-        holes = []
-        child = hier[i][2]
+        k = owner[-1] + 1 if owner else 0
+        rings.append(i)
+        owner.append(k)
+        child = int(hier[i][2])
         while child != -1:
             if len(contours[child]) >= 3:
-                holes.append(_exact_ring(contours[child], x0, y0, res))
-            child = hier[child][0]
-        poly = Polygon(_exact_ring(cnt, x0, y0, res), holes)
+                rings.append(child)
+                owner.append(k)
+            child = int(hier[child][0])
+    if not rings:
+        return []
+    coords, ring_of_point = _exact_rings([contours[i] for i in rings], spec)
+    shapes = shapely.polygons(shapely.linearrings(coords, indices=ring_of_point), indices=owner)
+
+    polys: list[Polygon] = []
+    for poly in shapes.tolist():
         if not poly.is_valid:
             poly = poly.buffer(0)
         if simplify_m > 0:
@@ -87,21 +99,28 @@ def mask_to_polygons(
     return polys
 
 
-def _exact_ring(cnt: NDArray[Any], x0: float, y0: float, res: float) -> NDArray[np.float64]:
-    """Map a contour of the x2-upsampled, 1-padded image to exact cell-corner coordinates.
+def _exact_rings(
+    contours: list[NDArray[Any]], spec: GridSpec
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Map contours of the x2-upsampled, 1-padded image to exact cell-corner coordinates.
 
     In the upsampled image each cell is a 2x2 block; boundary pixels have even coordinates on
     the low side and odd on the high side. Rounding ``(p + 1) // 2`` for odd values maps both
-    to the shared cell corner.
+    to the shared cell corner. Returns the points of all rings, consecutive duplicates created
+    by the mapping removed, and the index of the ring of each point.
     """
-    pts = cnt[:, 0, :].astype(np.int64) - 1  # (col2, row2) in the unpadded x2 image
-    col = (pts[:, 0] + 1) // 2
-    row = (pts[:, 1] + 1) // 2
-    out = np.stack([x0 + col * res, y0 + row * res], axis=1).astype(np.float64)
-    # Remove consecutive duplicates created by the mapping.
+    lengths = np.array([len(c) for c in contours], dtype=np.intp)
+    pts = np.concatenate(contours)[:, 0, :].astype(np.int64) - 1  # (col2, row2), unpadded x2
+    x0, y0 = spec.origin_xy
+    res = spec.resolution_m
+    out = np.empty((len(pts), 2), dtype=np.float64)
+    out[:, 0] = x0 + ((pts[:, 0] + 1) // 2) * res
+    out[:, 1] = y0 + ((pts[:, 1] + 1) // 2) * res
+    ring = np.repeat(np.arange(len(contours), dtype=np.intp), lengths)
     keep = np.ones(len(out), dtype=bool)
-    keep[1:] = np.any(np.diff(out, axis=0) != 0, axis=1)
-    return out[keep]
+    keep[1:] = np.any(out[1:] != out[:-1], axis=1)
+    keep[np.cumsum(lengths) - lengths] = True  # the first point of every ring stays
+    return out[keep], ring[keep]
 
 
 def polygon_to_mask(polygon: Polygon, spec: GridSpec) -> NDArray[np.bool_]:
