@@ -1,23 +1,44 @@
 """strive: structured multi-layer scene graphs for zero-shot object navigation.
 
-``import strive`` is cheap: it loads the typed core only. Subpackages (``strive.mapping``,
-``strive.layers``, ``strive.sim`` ...) load on first use.
+``import strive`` is cheap: it imports no submodule. The names below come from the typed core
+(:mod:`strive.core`) and load on first use (PEP 562 ``__getattr__``), as do the subpackages
+(``strive.mapping``, ``strive.layers``, ``strive.sim`` ...).
 """
 
-from strive.core import (
-    CameraIntrinsics,
-    GridSpec,
-    InputError,
-    ObjectNode,
-    Observation,
-    Pose3D,
-    RoomNode,
-    SceneGraph,
-    StriveError,
-    ViewpointNode,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from strive.core import (
+        CameraIntrinsics,
+        GridSpec,
+        InputError,
+        ObjectNode,
+        Observation,
+        Pose3D,
+        RoomNode,
+        SceneGraph,
+        StriveError,
+        ViewpointNode,
+    )
 
 __version__ = "0.1.0"
+
+#: Public name -> the module that defines it, imported on first access.
+_EXPORTS: dict[str, str] = {
+    "CameraIntrinsics": "strive.core",
+    "GridSpec": "strive.core",
+    "InputError": "strive.core",
+    "ObjectNode": "strive.core",
+    "Observation": "strive.core",
+    "Pose3D": "strive.core",
+    "RoomNode": "strive.core",
+    "SceneGraph": "strive.core",
+    "StriveError": "strive.core",
+    "ViewpointNode": "strive.core",
+}
 
 __all__ = [
     "CameraIntrinsics",
@@ -32,3 +53,16 @@ __all__ = [
     "ViewpointNode",
     "__version__",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -6,45 +6,87 @@
   linked to viewpoints.
 * :mod:`strive.layers.rooms` — wall extraction, background dilation and watershed; stable room
   ids; true vs inner frontiers. Works on robot occupancy maps too.
+
+Every public name loads its layer module on first use (PEP 562 ``__getattr__``): using the
+room layer does not import the object and viewpoint layers.
 """
 
-from strive.layers.cliques import (
-    clique_partition,
-    iterative_max_cliques,
-    max_clique,
-    overlapping_maximal_cliques,
-)
-from strive.layers.objects import (
-    ObjectConfig,
-    ObjectLayer,
-    ObjectUpdate,
-    instance_points,
-    object_viewpoint_edges,
-    voxel_downsample,
-)
-from strive.layers.rooms import (
-    RoomLayer,
-    RoomParams,
-    RoomRegion,
-    RoomSegmentation,
-    classify_frontier,
-    match_room_ids,
-    segment_map_arrays,
-    segment_occupancy,
-    segment_rooms,
-)
-from strive.layers.viewpoints import (
-    FrontierSegment,
-    ViewpointConfig,
-    ViewpointLayer,
-    ViewpointUpdate,
-    clique_viewpoint,
-    controlled_region,
-    frontier_segments,
-    frontier_visibility_graph,
-    region_center,
-    viewpoint_edges,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from strive.layers.cliques import (
+        clique_partition,
+        iterative_max_cliques,
+        max_clique,
+        overlapping_maximal_cliques,
+    )
+    from strive.layers.objects import (
+        ObjectConfig,
+        ObjectLayer,
+        ObjectUpdate,
+        instance_points,
+        object_viewpoint_edges,
+        voxel_downsample,
+    )
+    from strive.layers.rooms import (
+        RoomLayer,
+        RoomParams,
+        RoomRegion,
+        RoomSegmentation,
+        classify_frontier,
+        match_room_ids,
+        segment_map_arrays,
+        segment_occupancy,
+        segment_rooms,
+    )
+    from strive.layers.viewpoints import (
+        FrontierSegment,
+        ViewpointConfig,
+        ViewpointLayer,
+        ViewpointUpdate,
+        clique_viewpoint,
+        controlled_region,
+        frontier_segments,
+        frontier_visibility_graph,
+        region_center,
+        viewpoint_edges,
+    )
+
+#: Public name -> the module that defines it, imported on first access.
+_EXPORTS: dict[str, str] = {
+    "clique_partition": "strive.layers.cliques",
+    "iterative_max_cliques": "strive.layers.cliques",
+    "max_clique": "strive.layers.cliques",
+    "overlapping_maximal_cliques": "strive.layers.cliques",
+    "ObjectConfig": "strive.layers.objects",
+    "ObjectLayer": "strive.layers.objects",
+    "ObjectUpdate": "strive.layers.objects",
+    "instance_points": "strive.layers.objects",
+    "object_viewpoint_edges": "strive.layers.objects",
+    "voxel_downsample": "strive.layers.objects",
+    "RoomLayer": "strive.layers.rooms",
+    "RoomParams": "strive.layers.rooms",
+    "RoomRegion": "strive.layers.rooms",
+    "RoomSegmentation": "strive.layers.rooms",
+    "classify_frontier": "strive.layers.rooms",
+    "match_room_ids": "strive.layers.rooms",
+    "segment_map_arrays": "strive.layers.rooms",
+    "segment_occupancy": "strive.layers.rooms",
+    "segment_rooms": "strive.layers.rooms",
+    "FrontierSegment": "strive.layers.viewpoints",
+    "ViewpointConfig": "strive.layers.viewpoints",
+    "ViewpointLayer": "strive.layers.viewpoints",
+    "ViewpointUpdate": "strive.layers.viewpoints",
+    "clique_viewpoint": "strive.layers.viewpoints",
+    "controlled_region": "strive.layers.viewpoints",
+    "frontier_segments": "strive.layers.viewpoints",
+    "frontier_visibility_graph": "strive.layers.viewpoints",
+    "region_center": "strive.layers.viewpoints",
+    "viewpoint_edges": "strive.layers.viewpoints",
+}
 
 __all__ = [
     "FrontierSegment",
@@ -77,3 +119,16 @@ __all__ = [
     "viewpoint_edges",
     "voxel_downsample",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
