@@ -96,3 +96,83 @@ def test_help_lists_choices_and_defaults(capsys: pytest.CaptureFixture[str]) -> 
         "--json",
     ):
         assert needle in text
+
+
+def test_one_command_parser_reads_like_the_full_one() -> None:
+    # main() registers only the command it runs: its subparser must be the one of the full
+    # parser (same options, same help), and parse the same arguments the same way.
+    from strive.cli import command_of
+
+    full = _subparsers(build_parser())
+    argv = {
+        "rooms": ["rooms", "a.png", "b.yaml", "--out", "o", "--negate"],
+        "bench": ["bench", "rooms", "--json"],
+        "demo": ["demo", "--out", "o", "--seed", "3"],
+        "eval": ["eval", "--houses", "h", "--out", "o"],
+        "build": ["build", "src", "--out", "o"],
+    }
+    assert sorted(argv) == _COMMANDS
+    for command, args in argv.items():
+        assert command_of(["-vv", *args]) == command
+        only = build_parser(command)
+        assert list(_subparsers(only)) == [command]
+        assert _subparsers(only)[command].format_help() == full[command].format_help()
+        assert vars(only.parse_args(["-v", *args])) == vars(
+            build_parser().parse_args(["-v", *args])
+        )
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["--help"],
+        ["-h", "rooms"],
+        ["--verb", "rooms"],
+        ["-x", "rooms"],
+        ["nope"],
+        ["--", "rooms"],
+    ],
+)
+def test_anything_but_a_plain_command_gets_the_full_parser(argv: list[str]) -> None:
+    from strive.cli import command_of
+
+    assert command_of(argv) is None
+
+
+def test_build_parser_names_a_bad_command() -> None:
+    from strive.core.errors import InputError
+
+    with pytest.raises(InputError, match=r"^command: expected one of demo, eval"):
+        build_parser("room")
+
+
+def test_strive_rooms_imports_no_other_command() -> None:
+    # A whole `strive rooms` process (here on a map that does not exist) loads nothing of the
+    # other commands, the simulator, the recorders, scipy or matplotlib.
+    import json
+    import subprocess
+    import sys
+
+    code = (
+        "import json, sys\n"
+        "from strive.cli import main\n"
+        "code = main(['rooms', 'no-such-map.png', '--out', 'never-written'])\n"
+        "print(json.dumps([code, sorted(sys.modules)]))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    rc, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert rc == 2
+    assert "no-such-map.png" in out.stderr
+    assert "strive.cli.rooms" in loaded
+    unwanted = ("strive.cli.demo", "strive.cli.eval", "strive.cli.build", "strive.cli.bench")
+    unwanted += (
+        "strive.sim",
+        "strive.record",
+        "strive.eval",
+        "strive.viz",
+        "strive.layers.objects",
+    )
+    assert [m for m in loaded if m.startswith(unwanted) or m in ("scipy", "matplotlib")] == []

@@ -2,6 +2,10 @@
 
 Each subcommand lives in its own module exposing ``add_parser(subparsers)`` and
 ``run(args) -> int``. Bad input exits 2 with one line on stderr, never a traceback.
+
+:func:`main` imports only the module of the command it runs (``strive rooms`` loads nothing of
+``strive demo``); ``strive``, ``strive --help`` and anything that is not plainly one command
+build the parser of every command.
 """
 
 from __future__ import annotations
@@ -9,12 +13,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from collections.abc import Sequence
 
-from strive.core.errors import StriveError
+from strive.core.errors import InputError, StriveError
 
-__all__ = ["main"]
+__all__ = ["build_parser", "command_of", "main"]
 
 _COMMANDS = ("demo", "eval", "rooms", "build", "bench")
 
@@ -25,8 +30,17 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every subcommand registered."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand registered, or only ``command``'s.
+
+    Parameters
+    ----------
+    command : str, optional
+        One of the command names: register only that subcommand (and import only its module).
+        None registers them all.
+    """
+    if command is not None and command not in _COMMANDS:
+        raise InputError(f"command: expected one of {', '.join(_COMMANDS)}; got {command!r}")
     parser = _Parser(
         prog="strive",
         description="STRIVE scene graphs and zero-shot object navigation: run an episode, "
@@ -44,15 +58,39 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="COMMAND",
         help="run 'strive COMMAND --help' for its options",
     )
-    for name in _COMMANDS:
+    for name in _COMMANDS if command is None else (command,):
         module = importlib.import_module(f"strive.cli.{name}")
         module.add_parser(sub)
     return parser
 
 
+#: Top-level options that take no value and may stand before the command.
+_PLAIN_OPTIONS = re.compile(r"-v+|--verbose|--version")
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` runs when that is plain to see, else None.
+
+    It is the first argument that is not an option, when it names a command and every argument
+    before it is ``-v``, ``-vv``..., ``--verbose`` or ``--version`` (a ``--help``, an
+    abbreviated or unknown option, or no command at all give None: the full parser then reads
+    ``argv`` and prints the help or the error it always did).
+
+    >>> command_of(["-v", "rooms", "map.png", "--out", "x"]), command_of(["--help", "rooms"])
+    ('rooms', None)
+    """
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg if arg in _COMMANDS else None
+        if not _PLAIN_OPTIONS.fullmatch(arg):
+            return None
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``strive`` script; returns the exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(command_of(argv))
     args = parser.parse_args(argv)
     if args.version:
         from strive import __version__
