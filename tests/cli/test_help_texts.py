@@ -16,7 +16,7 @@ from strive.cli import build_parser
 
 #: Commands whose parser another branch owns and still lacks help texts on this branch; the
 #: marker goes once that branch has landed (a strict xfail fails as soon as they pass).
-_OWNED_ELSEWHERE = {}
+_OWNED_ELSEWHERE: dict[str, str] = {}
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -167,8 +167,9 @@ def test_strive_rooms_imports_no_other_command() -> None:
     assert rc == 2
     assert "no-such-map.png" in out.stderr
     assert "strive.cli.rooms" in loaded
-    unwanted = ("strive.cli.demo", "strive.cli.eval", "strive.cli.build", "strive.cli.bench")
+    unwanted: tuple[str, ...] = ("strive.cli.demo", "strive.cli.eval", "strive.cli.build")
     unwanted += (
+        "strive.cli.bench",
         "strive.sim",
         "strive.record",
         "strive.eval",
