@@ -38,7 +38,9 @@ CHANGES: dict[str, tuple[str, str]] = {
         "the verifier is told the candidate's room (`strive.policy.room_context`: the labels "
         "of the objects the agent's room layer places in the object's room), not the agent's "
         "room; the map update is faster (float32, rays cached per camera tilt) with the same "
-        "carving; this is the code of the final run",
+        "carving; this is the code of the final run. `viewpoint` and the ablations verify "
+        "too, so they move with it; `frontier` does not verify, and its row is the previous "
+        "page's to the printed digits",
         "in episode 13 the verifier turned down the toilet at multi-view confidence 0.82: it "
         "was seen through a door, and the context it was sent was the agent's room "
         "(P(toilet) = 0.02)",
@@ -168,7 +170,7 @@ def _change_table(changes: list[tuple[str, Path]]) -> list[str]:
 
 def _targets(rows: dict[str, Any], paired: dict[str, Any], bench: dict[str, Any]) -> list[str]:
     st, fr, vp = rows.get("strive"), rows.get("frontier"), rows.get("viewpoint")
-    out = ["| target (issue #16) | measured | met |", "|---|---|---|"]
+    out = ["| target (issue #16 unless named) | measured | met |", "|---|---|---|"]
 
     def yes(ok: bool) -> str:
         return "yes" if ok else "**no**"
@@ -204,6 +206,12 @@ def _targets(rows: dict[str, Any], paired: dict[str, Any], bench: dict[str, Any]
                 f"| `{name}` lowers SPL or SR | SR {_pct(m['success_rate'])}, SPL "
                 f"{_pct(m['spl'])} | {yes(lower)} |"
             )
+    if st:
+        med = float(st.get("room_decisions_per_episode", 0.0))
+        out.append(
+            f"| median room decisions per `strive` episode ≥ 2 (issue #12) | {med:.1f} | "
+            f"{yes(med >= 2)} |"
+        )
     ep = bench.get("episode", {})
     sec = ep.get("seconds_per_500_steps")
     if sec is not None:
@@ -248,12 +256,32 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
         + ", ".join(f"`{n}` {k}" for n, k in exhausted.items())
         + "; without the reachability fallback (main at 30d7f6e) the default `strive demo` ends so after 12 of 500 steps; it now finds the toilet in 119."
     )
+    zero = [r for r in s_recs if not r.get("room_decisions")]
+    if zero:
+        hops = sorted(int(r["start_room_hops"]) for r in zero if r.get("start_room_hops"))
+        geo = sorted(float(r["geodesic_distance_m"]) for r in zero)
+        out.append(
+            f"* **Room decisions.** {len(zero)} of {len(s_recs)} `strive` episodes made no "
+            "next-room or early-stop decision: the agent found the target while it followed "
+            "true frontiers out of the start room or moved on to next rooms that were the only "
+            "candidate, and a choice of one asks nothing (their starts are "
+            f"{hops[0] if hops else '?'}–{hops[-1] if hops else '?'} room connections and "
+            f"{geo[0]:.1f}–{geo[-1]:.1f} m from the goal). Hence the median of "
+            f"{st.get('room_decisions_per_episode', 0):.1f}."
+        )
     for name, m in rows.items():
         if not name.startswith("strive-no_"):
             continue
+        abl = by.get(name, {})
+        if m["success_rate"] == st["success_rate"] and 0 <= st["spl"] - m["spl"] < 0.01:
+            out.append(
+                f"* **`{name}` lowers SPL by {100 * (st['spl'] - m['spl']):.1f} pp only**, "
+                "with the same success rate: on these episodes that part makes no difference "
+                "that 16 episodes can show."
+            )
+            continue
         if m["spl"] < st["spl"] or m["success_rate"] < st["success_rate"]:
             continue
-        abl = by.get(name, {})
         same = sum(
             1
             for i, r in abl.items()
