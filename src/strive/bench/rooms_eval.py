@@ -480,7 +480,7 @@ def reference_labels(
     ok[0] = False
     lut = np.zeros(n, np.int32)
     lut[ok] = np.arange(1, int(ok.sum()) + 1, dtype=np.int32)
-    seeds = lut[lab]
+    seeds = lut[np.asarray(lab, dtype=np.intp)]
     return _flood(seeds, np.floor(dist).astype(np.float32), space)
 
 

@@ -256,7 +256,10 @@ def estimate_levelling(
     else:
         prior = cam_up / max(np.linalg.norm(cam_up), 1e-9)
         rng = np.random.default_rng(seed)
-        sub = pts[rng.choice(pts.shape[0], 20000, replace=False)] if pts.shape[0] > 20000 else pts
+        sub = np.asarray(
+            pts[rng.choice(pts.shape[0], 20000, replace=False)] if pts.shape[0] > 20000 else pts,
+            dtype=np.float64,
+        )
         found = _ransac_normal(sub, prior, cams, rng) if sub.shape[0] >= 3 else None
         if found is None:
             if math.acos(float(np.clip(np.dot(prior, z), -1, 1))) < level_tolerance_rad:
