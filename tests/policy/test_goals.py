@@ -149,6 +149,35 @@ def test_one_candidate_room_needs_no_query_and_leftovers_come_last() -> None:
     assert nothing.goal is None
 
 
+def test_the_room_being_explored_is_finished_before_a_border_viewpoint_leads_on() -> None:
+    from dataclasses import replace
+
+    room_2 = '{"steps": "", "final_answer": 2, "reason": "bedrooms are at the end"}'
+    # the agent arrived at a viewpoint at the border of room 0 that lies in room 1
+    border = [(_vp(3, 5.0, true=True), 1), (_vp(4, 10.0, true=True), 2)]
+    inputs = replace(_scene([(_vp(2, 2.5, true=True), 0), *border]), current_room=1)
+    start = StriveGoals().select(replace(inputs, current_room=0), STATE, Scripted())
+    assert start.state.target_room == 0  # at the start: the start room
+    vlm = Scripted(room_2)
+    first = StriveGoals().select(inputs, start.state, vlm)
+    assert first.goal is not None
+    assert (first.goal.kind, first.goal.viewpoint_id) == ("true_frontier", 2)  # room 0 first
+    assert vlm.asked == []
+    # room 0's true frontiers cleared: the next room is a decision among rooms 1 and 2
+    done = replace(_scene(border), current_room=1)
+    second = StriveGoals().select(done, first.state, vlm)
+    assert [d.purpose for d in second.decisions] == ["next_room"]
+    assert second.goal is not None
+    assert (second.goal.kind, second.goal.viewpoint_id) == ("next_room", 4)
+    assert second.state.target_room == 2
+    # stay_in_room off: the border viewpoint's room is the room explored, nothing is asked
+    loose = replace(done, config=PolicyConfig(stay_in_room=False))
+    carried = StriveGoals().select(loose, first.state, Scripted())
+    assert carried.goal is not None
+    assert (carried.goal.kind, carried.goal.viewpoint_id) == ("true_frontier", 3)
+    assert carried.decisions == ()
+
+
 def test_early_stop_switch_off_explores_inner_frontiers_without_asking() -> None:
     inputs = _scene(
         [(_vp(1, 3.0, inner=True), 0), (_vp(2, 5.0, true=True), 1)],

@@ -55,6 +55,12 @@ class PolicyConfig(FrozenModel):
     room_selection : bool
         Ablation switch. False: the next room is the one with the smallest (penalised)
         distance; the VLM is not asked which room to explore.
+    stay_in_room : bool
+        True: the room being explored is the one chosen last (at the start, the start room);
+        its true frontiers are cleared, its early-stop query asked and the next room chosen
+        before the agent moves on, even where a viewpoint at its border lies in the next room.
+        False: the room being explored is the room of the agent's current viewpoint, so a
+        border viewpoint carries the agent into the next room without a room decision.
     verify, reverify : bool
         Ablation switches for VLM target verification and for the second look from the
         re-verification viewpoint. With ``verify`` False every target detection strong enough
@@ -125,6 +131,7 @@ class PolicyConfig(FrozenModel):
     penalty_time_weight: float = Field(default=0.5, ge=0.0)
     time_penalty: bool = True
     room_selection: bool = True
+    stay_in_room: bool = True
     verify: bool = True
     reverify: bool = True
     early_stop: bool = True

@@ -6,8 +6,9 @@ the new state and the VLM decisions it took. It never moves the robot and never 
 scene graph.
 
 * :class:`StriveGoals`: the two-stage rule of the paper. In order: (1) the nearest viewpoint
-  with a *true* frontier in the current room (then in the room the VLM chose last); (2) when
-  only *inner* frontiers remain in the current room, ONE early-stop query for that room, and
+  with a *true* frontier in the room being explored (``PolicyConfig.stay_in_room``: the start
+  room, then the room chosen last; else the agent's room, then the room chosen last); (2) when
+  only *inner* frontiers remain in that room, ONE early-stop query for it, and
   its nearest inner-frontier viewpoint unless the answer was stop; (3) the next room among the
   partially explored ones with a true frontier (the VLM chooses when there are several, given
   the penalised distances); (4) leftovers: any frontier viewpoint, any frontier, any unvisited
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -287,6 +288,10 @@ class StriveGoals:
             for v in g.viewpoints
             if v.id in dist and v.has_frontier and not v.has_true_frontier
         ]
+        here = self._room_explored(inputs, state)
+        if inputs.config.stay_in_room and here is not None and state.target_room != here:
+            state = state.evolve(target_room=here)  # the start room, or one that was merged
+        inputs = replace(inputs, current_room=here)
         goal = self._true_frontier_here(inputs, state, true_vps)
         if goal is not None:
             return GoalChoice(goal, state)
@@ -306,6 +311,15 @@ class StriveGoals:
         vid = inputs.nearest(list(dist))
         goal = inputs.goal_at(vid, "unvisited_viewpoint") if vid is not None else None
         return GoalChoice(goal, state, decisions)
+
+    @staticmethod
+    def _room_explored(inputs: GoalInputs, state: ExplorationState) -> int | None:
+        """The room being explored: with ``stay_in_room`` the room chosen last while it
+        exists, else the agent's room."""
+        committed = state.target_room
+        if inputs.config.stay_in_room and any(r.id == committed for r in inputs.graph.rooms):
+            return committed
+        return inputs.current_room
 
     @staticmethod
     def _true_frontier_here(
