@@ -38,12 +38,20 @@ CHANGES: dict[str, tuple[str, str]] = {
         "the verifier is told the candidate's room (`strive.policy.room_context`: the labels "
         "of the objects the agent's room layer places in the object's room), not the agent's "
         "room; the map update is faster (float32, rays cached per camera tilt) with the same "
-        "carving; this is the code of the final run. `viewpoint` and the ablations verify "
-        "too, so they move with it; `frontier` does not verify, and its row is the previous "
-        "page's to the printed digits",
+        "carving. `viewpoint` and the ablations verify too, so they move with it; "
+        "`frontier` does not verify, and its row is the previous page's to the printed digits",
         "in episode 13 the verifier turned down the toilet at multi-view confidence 0.82: it "
         "was seen through a door, and the context it was sent was the agent's room "
         "(P(toilet) = 0.02)",
+    ),
+    "stay-in-room": (
+        "the room being explored is the start room, then the room chosen last "
+        "(`PolicyConfig.stay_in_room`): a viewpoint at its border that the room layer puts in "
+        "the next room no longer carries the agent on, so the room is finished and the next "
+        "room is a decision; this is the code of the final run (`viewpoint` and `frontier` do "
+        "not use the rule: their records are the room-context run's, resumed into this folder)",
+        "7 of 16 `strive` episodes made no room decision: border viewpoints led the agent from "
+        "room to room",
     ),
 }
 
@@ -262,9 +270,9 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
         geo = sorted(float(r["geodesic_distance_m"]) for r in zero)
         out.append(
             f"* **Room decisions.** {len(zero)} of {len(s_recs)} `strive` episodes made no "
-            "next-room or early-stop decision: the agent found the target while it followed "
-            "true frontiers out of the start room or moved on to next rooms that were the only "
-            "candidate, and a choice of one asks nothing (their starts are "
+            "next-room or early-stop decision: the agent saw the target from the start room "
+            "or from rooms it moved on to as the only candidate, and a choice of one asks "
+            "nothing (their starts are "
             f"{hops[0] if hops else '?'}–{hops[-1] if hops else '?'} room connections and "
             f"{geo[0]:.1f}–{geo[-1]:.1f} m from the goal). Hence the median of "
             f"{st.get('room_decisions_per_episode', 0):.1f}."
