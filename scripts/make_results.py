@@ -262,7 +262,7 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
     out.append(
         "* **Episodes that gave up early** (`end_reason` 'exhausted'): "
         + ", ".join(f"`{n}` {k}" for n, k in exhausted.items())
-        + "; without the reachability fallback (main at 30d7f6e) the default `strive demo` ends so after 12 of 500 steps; it now finds the toilet in 119."
+        + "; without the reachability fallback (main at 30d7f6e) the default `strive demo` ends so after 12 of 500 steps; it now finds the toilet in 194 (`strive demo` at this page's code)."
     )
     zero = [r for r in s_recs if not r.get("room_decisions")]
     if zero:
