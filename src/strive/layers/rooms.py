@@ -270,15 +270,12 @@ def _area_px(area_m2: float, spec: GridSpec) -> float:
     return area_m2 / spec.cell_area_m2
 
 
-def _components(
-    mask: NDArray[np.bool_], *, connectivity: int
-) -> tuple[int, NDArray[Any], NDArray[np.int32]]:
-    """``(n, labels, stats)`` of ``cv2.connectedComponentsWithStats`` on a bool mask.
+def _label_type(mask: NDArray[np.bool_], connectivity: int) -> int:
+    """``cv2.CV_16U`` when the components of ``mask`` provably fit in 16 bits, else ``CV_32S``.
 
-    The labels are 16-bit when they provably fit (fewer than 65535 components: at most one
-    per cell, per 2 × 2 block with 8-connectivity, per cell that has no earlier neighbour in
-    raster order), else 32-bit. OpenCV labels 16 bits on one thread and 32 bits in parallel;
-    the 16-bit pass costs about a third of the CPU time.
+    They fit when there are fewer than 65535 (at most one per cell, per 2 × 2 block with
+    8-connectivity, per cell that has no earlier neighbour in raster order). OpenCV labels 16
+    bits on one thread and 32 bits in parallel; the 16-bit pass costs about a third of the CPU.
     """
     import cv2
 
@@ -294,10 +291,101 @@ def _components(
         fits = np.count_nonzero(first) < 65535
     if not fits:
         fits = np.count_nonzero(mask) < 65535
+    return int(cv2.CV_16U if fits else cv2.CV_32S)
+
+
+def _components(
+    mask: NDArray[np.bool_], *, connectivity: int
+) -> tuple[int, NDArray[Any], NDArray[np.int32]]:
+    """``(n, labels, stats)`` of ``cv2.connectedComponentsWithStats`` on a bool mask, with
+    16-bit labels when they fit (:func:`_label_type`)."""
+    import cv2
+
     n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
-        mask.view(np.uint8), connectivity, cv2.CV_16U if fits else cv2.CV_32S, cv2.CCL_DEFAULT
+        mask.view(np.uint8), connectivity, _label_type(mask, connectivity), cv2.CCL_DEFAULT
     )
     return int(n), np.asarray(lab), np.asarray(stats, dtype=np.int32)
+
+
+def _labels(mask: NDArray[np.bool_], *, connectivity: int) -> tuple[int, NDArray[Any]]:
+    """``(n, labels)`` as :func:`_components` gives them (the same labels), without the stats.
+
+    OpenCV's statistics visit every cell, background included, and cost about twice the
+    labelling itself: where few components need an area or a box, they are computed from the
+    labels of the cells that need them.
+    """
+    import cv2
+
+    n, lab = cv2.connectedComponentsWithAlgorithm(
+        mask.view(np.uint8), connectivity, _label_type(mask, connectivity), cv2.CCL_DEFAULT
+    )
+    return int(n), np.asarray(lab)
+
+
+@dataclass(frozen=True)
+class _SmallParts:
+    """The components of a mask with at most a given number of cells (:func:`_small_parts`).
+
+    Attributes
+    ----------
+    labels : ndarray of uint16 or int32, shape of the mask
+        Component labels of every cell (0 off the mask), as :func:`_components` gives them.
+    small : ndarray of bool, shape (n,)
+        Per label ``0..n - 1``: the component is small (False for label 0).
+    cells, cell_labels : ndarray of intp, shape (N,)
+        Flat indices of the small components' cells and their labels.
+    r0, r1, c0, c1 : ndarray of int64, shape (n,)
+        Bounding box ``[r0, r1) × [c0, c1)`` of each small component (empty for the others).
+    """
+
+    labels: NDArray[Any]
+    small: NDArray[np.bool_]
+    cells: NDArray[np.intp]
+    cell_labels: NDArray[np.intp]
+    r0: NDArray[np.int64]
+    r1: NDArray[np.int64]
+    c0: NDArray[np.int64]
+    c1: NDArray[np.int64]
+
+    def inner(self) -> NDArray[np.bool_]:
+        """Per label: small, and the box keeps off the grid border."""
+        h, w = self.labels.shape
+        out: NDArray[np.bool_] = (
+            self.small & (self.r0 > 0) & (self.c0 > 0) & (self.r1 < h) & (self.c1 < w)
+        )
+        return out
+
+    def take(self, keep: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """The cells of the small components whose ``keep`` (per label) is set."""
+        out = np.zeros(self.labels.shape, dtype=bool)
+        out.ravel()[self.cells[keep[self.cell_labels]]] = True
+        return out
+
+
+def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -> _SmallParts:
+    """The components of ``mask`` of at most ``max_px`` cells, with their bounding boxes.
+
+    Same components as :func:`_components`; the areas and boxes are counted on the mask's cells
+    and the small components' cells only, not by OpenCV's per-cell statistics.
+    """
+    h, w = mask.shape
+    n, lab = _labels(mask, connectivity=connectivity)
+    cells = np.flatnonzero(mask)
+    cell_labels = lab.ravel()[cells].astype(np.intp)
+    small = np.bincount(cell_labels, minlength=n) <= max_px
+    small[0] = False
+    keep = small[cell_labels]
+    cells, cell_labels = cells[keep], cell_labels[keep]
+    rows, cols = np.divmod(cells, w)
+    r0 = np.full(n, h, dtype=np.int64)
+    r1 = np.zeros(n, dtype=np.int64)
+    c0 = np.full(n, w, dtype=np.int64)
+    c1 = np.zeros(n, dtype=np.int64)
+    np.minimum.at(r0, cell_labels, rows)
+    np.maximum.at(r1, cell_labels, rows + 1)
+    np.minimum.at(c0, cell_labels, cols)
+    np.maximum.at(c1, cell_labels, cols + 1)
+    return _SmallParts(lab, small, cells, cell_labels, r0, r1, c0, c1)
 
 
 def _remove_small(
@@ -306,12 +394,11 @@ def _remove_small(
     """``mask`` without its components of at most ``max_px`` cells."""
     if max_px < 1 or not mask.any():
         return mask
-    _n, lab, stats = _components(mask, connectivity=connectivity)
-    small = stats[:, 4] <= max_px
-    small[0] = False
-    if not small.any():
+    parts = _small_parts(mask, max_px, connectivity=connectivity)
+    if parts.cells.size == 0:
         return mask
-    out: NDArray[np.bool_] = mask & ~np.take(small, lab)
+    out = mask.copy()
+    out.ravel()[parts.cells] = False
     return out
 
 
@@ -320,13 +407,8 @@ def _fill_small_holes(known: NDArray[np.bool_], max_px: float) -> NDArray[np.boo
     hole = ~known
     if max_px < 1 or not hole.any():
         return np.zeros_like(known)
-    _n, lab, stats = _components(hole, connectivity=4)
-    x, y, w, h, a = (stats[:, i] for i in range(5))
-    inner = (x > 0) & (y > 0) & (x + w < known.shape[1]) & (y + h < known.shape[0])
-    ok = inner & (a <= max_px)
-    ok[0] = False
-    filled: NDArray[np.bool_] = np.take(ok, lab)
-    return filled
+    parts = _small_parts(hole, max_px, connectivity=4)
+    return parts.take(parts.inner())
 
 
 def _unique(values: NDArray[Any]) -> NDArray[Any]:
@@ -373,6 +455,8 @@ def _seeds(
     Works component by component: each component of the eroded free space that is still above
     the seed window is a task with its own bounding box, so the work shrinks with the erosion.
     """
+    import cv2
+
     h, w = space.shape
     seeds = np.zeros((h, w), dtype=np.int32)
     lo = _area_px(p.seed_min_area_m2, spec)
@@ -397,12 +481,18 @@ def _seeds(
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
         hh, ww = mask.shape
         level = mask & (dist[r0 : r0 + hh, c0 : c0 + ww] > k)
-        n, lab, stats = _components(level, connectivity=8)
+        n, lab = _labels(level, connectivity=8)
         if n == 1:  # the component vanishes at this level: seed it as it was
             if area0 >= lo:
                 put(r0, c0, mask)
             continue
-        for i, (x, y, bw, bh, area) in enumerate(stats.tolist()[1:], start=1):
+        if n == 2:  # one component, the whole level (most tasks): no statistics needed
+            cells = level.view(np.uint8)
+            stats = [[*cv2.boundingRect(cells), cv2.countNonZero(cells)]]
+        else:
+            n, lab, table = _components(level, connectivity=8)
+            stats = table.tolist()[1:]
+        for i, (x, y, bw, bh, area) in enumerate(stats, start=1):
             task = area > hi and k < p.max_iterations
             if not task and area < lo:
                 continue
@@ -1152,18 +1242,16 @@ def _free_pockets(
 
     if max_px < 1 or not unknown.any():
         return np.zeros_like(unknown)
-    _n, lab, stats = _components(unknown, connectivity=4)
-    x, y, w, h = (stats[:, i] for i in range(4))
-    ok = (stats[:, 4] <= max_px) & (np.maximum(w, h) <= max_side)
-    ok[0] = False
-    ok &= (x > 0) & (y > 0) & (x + w < unknown.shape[1]) & (y + h < unknown.shape[0])
+    parts = _small_parts(unknown, max_px, connectivity=4)
+    ok = parts.inner() & (np.maximum(parts.r1 - parts.r0, parts.c1 - parts.c0) <= max_side)
     if not ok.any():
         return np.zeros_like(unknown)
     # Work in the candidates' bounding box, grown by 2 cells so that their rings are inside.
     win = (
-        slice(max(int(y[ok].min()) - 2, 0), int((y + h)[ok].max()) + 2),
-        slice(max(int(x[ok].min()) - 2, 0), int((x + w)[ok].max()) + 2),
+        slice(max(int(parts.r0[ok].min()) - 2, 0), int(parts.r1[ok].max()) + 2),
+        slice(max(int(parts.c0[ok].min()) - 2, 0), int(parts.c1[ok].max()) + 2),
     )
+    lab = parts.labels
     lab_w = lab[win]
     cand = np.take(ok, lab_w)
     # A pocket touching anything but free space (a wall, other unknown) is not a dropout.
