@@ -323,23 +323,26 @@ def _labels(mask: NDArray[np.bool_], *, connectivity: int) -> tuple[int, NDArray
 
 
 @dataclass(frozen=True)
-class _SmallParts:
-    """The components of a mask with at most a given number of cells (:func:`_small_parts`).
+class _Parts:
+    """The small components of a mask (:func:`_small_parts`).
 
     Attributes
     ----------
     labels : ndarray of uint16 or int32, shape of the mask
         Component labels of every cell (0 off the mask), as :func:`_components` gives them.
-    small : ndarray of bool, shape (n,)
-        Per label ``0..n - 1``: the component is small (False for label 0).
+    area : ndarray of int64, shape (n,)
+        Cell count of each label ``0..n - 1`` (label 0: the cells off the mask are not counted).
+    chosen : ndarray of bool, shape (n,)
+        Per label: the component is small (False for label 0).
     cells, cell_labels : ndarray of intp, shape (N,)
-        Flat indices of the small components' cells and their labels.
+        Flat indices of the chosen components' cells and their labels.
     r0, r1, c0, c1 : ndarray of int64, shape (n,)
-        Bounding box ``[r0, r1) × [c0, c1)`` of each small component (empty for the others).
+        Bounding box ``[r0, r1) × [c0, c1)`` of each chosen component (empty for the others).
     """
 
     labels: NDArray[Any]
-    small: NDArray[np.bool_]
+    area: NDArray[np.int64]
+    chosen: NDArray[np.bool_]
     cells: NDArray[np.intp]
     cell_labels: NDArray[np.intp]
     r0: NDArray[np.int64]
@@ -348,33 +351,35 @@ class _SmallParts:
     c1: NDArray[np.int64]
 
     def inner(self) -> NDArray[np.bool_]:
-        """Per label: small, and the box keeps off the grid border."""
+        """Per label: chosen, and the box keeps off the grid border."""
         h, w = self.labels.shape
         out: NDArray[np.bool_] = (
-            self.small & (self.r0 > 0) & (self.c0 > 0) & (self.r1 < h) & (self.c1 < w)
+            self.chosen & (self.r0 > 0) & (self.c0 > 0) & (self.r1 < h) & (self.c1 < w)
         )
         return out
 
     def take(self, keep: NDArray[np.bool_]) -> NDArray[np.bool_]:
-        """The cells of the small components whose ``keep`` (per label) is set."""
+        """The cells of the chosen components whose ``keep`` (per label) is set."""
         out = np.zeros(self.labels.shape, dtype=bool)
         out.ravel()[self.cells[keep[self.cell_labels]]] = True
         return out
 
 
-def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -> _SmallParts:
+def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -> _Parts:
     """The components of ``mask`` of at most ``max_px`` cells, with their bounding boxes.
 
-    Same components as :func:`_components`; the areas and boxes are counted on the mask's cells
-    and the small components' cells only, not by OpenCV's per-cell statistics.
+    Same components as :func:`_components`; the areas are counted on the mask's cells and the
+    boxes on the small components' cells only, not by OpenCV's statistics, which visit every
+    cell of the grid (when the components are few and small, most of the labelling's cost).
     """
     h, w = mask.shape
     n, lab = _labels(mask, connectivity=connectivity)
     cells = np.flatnonzero(mask)
     cell_labels = lab.ravel()[cells].astype(np.intp)
-    small = np.bincount(cell_labels, minlength=n) <= max_px
-    small[0] = False
-    keep = small[cell_labels]
+    area = np.bincount(cell_labels, minlength=n).astype(np.int64)
+    chosen = area <= max_px
+    chosen[0] = False
+    keep = chosen[cell_labels]
     cells, cell_labels = cells[keep], cell_labels[keep]
     rows, cols = np.divmod(cells, w)
     r0 = np.full(n, h, dtype=np.int64)
@@ -385,7 +390,7 @@ def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -
     np.maximum.at(r1, cell_labels, rows + 1)
     np.minimum.at(c0, cell_labels, cols)
     np.maximum.at(c1, cell_labels, cols + 1)
-    return _SmallParts(lab, small, cells, cell_labels, r0, r1, c0, c1)
+    return _Parts(lab, area, chosen, cells, cell_labels, r0, r1, c0, c1)
 
 
 def _remove_small(
