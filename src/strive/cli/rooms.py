@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -191,6 +192,11 @@ class _Bar:
 
 def run(args: argparse.Namespace) -> int:
     """Read and segment every MAP, then write the three output files of each."""
+    # When pydantic builds its first model it looks for plugins: ``importlib.metadata`` reads
+    # the metadata of every installed package, a tenth of a second of this command on the
+    # development machine. No plugin has anything to observe here (the models are a grid and
+    # the parameters); a value the user set is kept.
+    os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
     from strive.core.checks import check_positive
     from strive.core.errors import InputError
     from strive.io.occupancy import load_occupancy_map, save_label_png, save_overlay_png

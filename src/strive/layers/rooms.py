@@ -59,11 +59,12 @@ from strive.core._model import FrozenModel
 from strive.core.checks import check_array, check_in_range, check_positive
 from strive.core.errors import InputError
 from strive.core.grid import GridSpec
-from strive.core.nodes import RoomNode, RoomViewpointEdge, ViewpointNode
 from strive.geometry.grid import cells_in_bounds, resample_to_grid, world_to_cell
 
 if TYPE_CHECKING:
     from shapely.geometry import Polygon
+
+    from strive.core.nodes import RoomNode, RoomViewpointEdge, ViewpointNode
 
 __all__ = [
     "FrontierKind",
@@ -1699,6 +1700,10 @@ class RoomLayer:
         viewpoints has a true frontier (a viewpoint missing from ``viewpoint_has_true_frontier``
         falls back to its own ``has_true_frontier``); a room with no viewpoint is unexplored.
         """
+        # The scene-graph node models load with the first room nodes: segmenting a map (the
+        # ``strive rooms`` path) does not build them.
+        from strive.core.nodes import RoomNode, RoomViewpointEdge
+
         seg = self._require()
         members: dict[int, list[int]] = {r.label: [] for r in seg.rooms}
         edges: list[RoomViewpointEdge] = []
