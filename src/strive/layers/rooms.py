@@ -331,32 +331,26 @@ class _Parts:
     ----------
     labels : ndarray of uint16 or int32, shape of the mask
         Component labels of every cell (0 off the mask), as :func:`_components` gives them.
-    area : ndarray of int64, shape (n,)
-        Cell count of each label ``0..n - 1`` (label 0: the cells off the mask are not counted).
     chosen : ndarray of bool, shape (n,)
         Per label: the component is small (False for label 0).
     cells, cell_labels : ndarray of intp, shape (N,)
         Flat indices of the chosen components' cells and their labels.
-    r0, r1, c0, c1 : ndarray of int64, shape (n,)
-        Bounding box ``[r0, r1) × [c0, c1)`` of each chosen component (empty for the others).
+    box : ndarray of int64, shape (4, n)
+        Rows ``r0, r1, c0, c1``: the bounding box ``[r0, r1) × [c0, c1)`` of each chosen
+        component (empty for the others).
     """
 
     labels: NDArray[Any]
-    area: NDArray[np.int64]
     chosen: NDArray[np.bool_]
     cells: NDArray[np.intp]
     cell_labels: NDArray[np.intp]
-    r0: NDArray[np.int64]
-    r1: NDArray[np.int64]
-    c0: NDArray[np.int64]
-    c1: NDArray[np.int64]
+    box: NDArray[np.int64]
 
     def inner(self) -> NDArray[np.bool_]:
         """Per label: chosen, and the box keeps off the grid border."""
         h, w = self.labels.shape
-        out: NDArray[np.bool_] = (
-            self.chosen & (self.r0 > 0) & (self.c0 > 0) & (self.r1 < h) & (self.c1 < w)
-        )
+        r0, r1, c0, c1 = self.box
+        out: NDArray[np.bool_] = self.chosen & (r0 > 0) & (c0 > 0) & (r1 < h) & (c1 < w)
         return out
 
     def take(self, keep: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -377,21 +371,13 @@ def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -
     n, lab = _labels(mask, connectivity=connectivity)
     cells = np.flatnonzero(mask)
     cell_labels = lab.ravel()[cells].astype(np.intp)
-    area = np.bincount(cell_labels, minlength=n).astype(np.int64)
-    chosen = area <= max_px
+    chosen = np.bincount(cell_labels, minlength=n) <= max_px
     chosen[0] = False
     keep = chosen[cell_labels]
     cells, cell_labels = cells[keep], cell_labels[keep]
     rows, cols = np.divmod(cells, w)
-    r0 = np.full(n, h, dtype=np.int64)
-    r1 = np.zeros(n, dtype=np.int64)
-    c0 = np.full(n, w, dtype=np.int64)
-    c1 = np.zeros(n, dtype=np.int64)
-    np.minimum.at(r0, cell_labels, rows)
-    np.maximum.at(r1, cell_labels, rows + 1)
-    np.minimum.at(c0, cell_labels, cols)
-    np.maximum.at(c1, cell_labels, cols + 1)
-    return _Parts(lab, area, chosen, cells, cell_labels, r0, r1, c0, c1)
+    box = _span_boxes(n, cell_labels, rows, cols, cols + 1, (h, w))
+    return _Parts(lab, chosen, cells, cell_labels, box)
 
 
 def _remove_small(
@@ -550,6 +536,12 @@ class _UnionFind:
             i = parent[i]
         return i
 
+    def union(self, a: int, b: int) -> int:
+        """Join the sets of the roots ``a`` and ``b`` under the smaller one; returns it."""
+        keep, gone = (a, b) if a < b else (b, a)
+        self.parent[gone] = keep
+        return keep
+
     def relabel(self, labels: NDArray[np.int32]) -> NDArray[np.int32]:
         """A new label image with every label replaced by the root of its set."""
         lut = np.array([self.find(i) for i in range(len(self.parent))], dtype=np.int32)
@@ -594,17 +586,7 @@ def _merge_open(
     if n < 2:
         return labels
     _, radius = _peaks(labels, space, n, 1.0)
-    contacts: dict[tuple[int, int], int] = {}
-    for u, v in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
-        m = (u != v) & (u > 0) & (v > 0)
-        if not m.any():
-            continue
-        lo = np.minimum(u[m], v[m]).astype(np.int64)
-        hi = np.maximum(u[m], v[m]).astype(np.int64)
-        codes, cnt = np.unique(lo * (n + 1) + hi, return_counts=True)
-        for code, c in zip(codes.tolist(), cnt.tolist(), strict=True):
-            key = (code // (n + 1), code % (n + 1))
-            contacts[key] = contacts.get(key, 0) + c
+    contacts = _touching_pairs(labels, diagonal=False)
     sets = _UnionFind(n)
     parent, find = sets.parent, sets.find
 
@@ -653,17 +635,12 @@ def _merge_dynamics(
     if n < 2:
         return labels
     dist, peak = _peaks(labels, space, n, float(spec.resolution_m))
+    flat_dist = dist.ravel()
     keys_l, vals_l = [], []
-    for u, v, du, dv in (
-        (labels[:, :-1], labels[:, 1:], dist[:, :-1], dist[:, 1:]),
-        (labels[:-1, :], labels[1:, :], dist[:-1, :], dist[1:, :]),
-    ):
-        m = (u != v) & (u > 0) & (v > 0)
-        if not m.any():
-            continue
-        a, b = u[m].astype(np.int64), v[m].astype(np.int64)
-        keys_l.append(np.minimum(a, b) * (n + 1) + np.maximum(a, b))
-        vals_l.append(np.minimum(du[m], dv[m]))
+    for codes, first, second in _borders(labels):
+        if codes.size:
+            keys_l.append(codes)
+            vals_l.append(np.minimum(flat_dist[first], flat_dist[second]))
     if not keys_l:
         return labels
     keys = np.concatenate(keys_l)
@@ -672,7 +649,7 @@ def _merge_dynamics(
     saddle = np.zeros(uniq.size)
     np.maximum.at(saddle, inv, vals)
     sets = _UnionFind(n)
-    parent, find = sets.parent, sets.find
+    find = sets.find
 
     for j in np.argsort(-saddle, kind="stable").tolist():
         a, b = find(int(uniq[j]) // (n + 1)), find(int(uniq[j]) % (n + 1))
@@ -681,33 +658,46 @@ def _merge_dynamics(
         low = min(peak[a], peak[b])
         sd = float(saddle[j])
         if sd >= ratio * low:
-            keep, gone = (a, b) if a < b else (b, a)
-            parent[gone] = keep
-            peak[keep] = max(peak[a], peak[b])
+            peak[sets.union(a, b)] = max(peak[a], peak[b])
     return sets.relabel(labels)
 
 
+def _borders(
+    labels: NDArray[np.int32], *, diagonal: bool = False
+) -> list[tuple[NDArray[np.int64], NDArray[np.intp], NDArray[np.intp]]]:
+    """The pairs of neighbouring cells with different positive labels, one entry per direction.
+
+    Directions: right and down, with ``diagonal`` also down-right and down-left. Each entry is
+    ``(codes, first, second)``: ``min * (n + 1) + max`` of the two labels (``n`` the largest
+    label) and the flat indices of the two cells, in raster order of the first cell.
+    """
+    h, w = labels.shape
+    n1 = int(labels.max()) + 1
+    out = []
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)) if diagonal else ((0, 1), (1, 0)):
+        a = labels[: h - dr, max(-dc, 0) : w - max(dc, 0)]
+        b = labels[dr:, max(dc, 0) : w - max(-dc, 0)]
+        m = (a != b) & (a > 0) & (b > 0)
+        rr, cc = np.nonzero(m)
+        la, lb = a[rr, cc].astype(np.int64), b[rr, cc].astype(np.int64)
+        first = rr * w + cc + max(-dc, 0)
+        out.append((np.minimum(la, lb) * n1 + np.maximum(la, lb), first, first + dr * w + dc))
+    return out
+
+
 def _touching_pairs(
-    labels: NDArray[np.int32],
+    labels: NDArray[np.int32], *, diagonal: bool = True
 ) -> dict[tuple[int, int], int]:
-    """Label pairs 8-adjacent in ``labels`` (both > 0) with the number of touching cell pairs."""
+    """Label pairs adjacent in ``labels`` (both > 0; 8-neighbourhood, or 4 without
+    ``diagonal``) with the number of touching cell pairs, counted direction by direction."""
     out: dict[tuple[int, int], int] = {}
-    n = int(labels.max()) + 1
-    pos = labels > 0
-    for a, b, pa, pb in (
-        (labels[:, :-1], labels[:, 1:], pos[:, :-1], pos[:, 1:]),
-        (labels[:-1, :], labels[1:, :], pos[:-1, :], pos[1:, :]),
-        (labels[:-1, :-1], labels[1:, 1:], pos[:-1, :-1], pos[1:, 1:]),
-        (labels[:-1, 1:], labels[1:, :-1], pos[:-1, 1:], pos[1:, :-1]),
-    ):
-        m = (a != b) & pa & pb
-        if not m.any():
+    n1 = int(labels.max()) + 1
+    for codes, _, _ in _borders(labels, diagonal=diagonal):
+        if codes.size == 0:
             continue
-        lo = np.minimum(a[m], b[m]).astype(np.int64)
-        hi = np.maximum(a[m], b[m]).astype(np.int64)
-        codes, cnt = np.unique(lo * n + hi, return_counts=True)
-        for code, c in zip(codes.tolist(), cnt.tolist(), strict=True):
-            key = (code // n, code % n)
+        uniq, cnt = np.unique(codes, return_counts=True)
+        for code, c in zip(uniq.tolist(), cnt.tolist(), strict=True):
+            key = divmod(code, n1)
             out[key] = out.get(key, 0) + c
     return out
 
@@ -753,6 +743,28 @@ class _LabelTable:
     pairs: NDArray[np.int64]
 
 
+def _span_boxes(
+    n: int,
+    lab: NDArray[Any],
+    row: NDArray[np.intp],
+    c0: NDArray[np.intp],
+    c1: NDArray[np.intp],
+    shape: tuple[int, int],
+) -> NDArray[np.int64]:
+    """Bounding boxes of labels ``0..n - 1`` from row spans (label, row, columns ``[c0, c1)``).
+
+    Returns rows ``r0, r1, c0, c1`` (shape (4, n)): the box ``[r0, r1) × [c0, c1)``, empty
+    (``[h, 0) × [w, 0)``) for a label without spans.
+    """
+    h, w = shape
+    box = np.array([[h], [0], [w], [0]], dtype=np.int64).repeat(n, axis=1)
+    np.minimum.at(box[0], lab, row)
+    np.maximum.at(box[1], lab, row + 1)
+    np.minimum.at(box[2], lab, c0)
+    np.maximum.at(box[3], lab, c1)
+    return box
+
+
 def _label_table(labels: NDArray[np.int32], n: int, *, pairs: bool = True) -> _LabelTable:
     """:class:`_LabelTable` of a label image with labels ``0..n``, from its runs (``pairs``
     left empty unless asked for)."""
@@ -765,14 +777,7 @@ def _label_table(labels: NDArray[np.int32], n: int, *, pairs: bool = True) -> _L
         out: NDArray[np.int64] = np.bincount(lab, weights=weights, minlength=n + 1).astype(np.int64)
         return out
 
-    r0 = np.full(n + 1, h, dtype=np.int64)
-    r1 = np.zeros(n + 1, dtype=np.int64)
-    b0 = np.full(n + 1, w, dtype=np.int64)
-    b1 = np.zeros(n + 1, dtype=np.int64)
-    np.minimum.at(r0, lab, row)
-    np.maximum.at(r1, lab, row + 1)
-    np.minimum.at(b0, lab, c0)
-    np.maximum.at(b1, lab, c1)
+    r0, r1, b0, b1 = _span_boxes(n + 1, lab, row, c0, c1, (h, w))
     codes = np.zeros(0, dtype=np.int64)
     if pairs:
         codes = _run_pairs(lab, row, c0, c1, n, w)
@@ -1043,8 +1048,7 @@ def _merge_furniture(
     labels: NDArray[np.int32],
     space: NDArray[np.bool_],
     thin: NDArray[np.bool_],
-    spec: GridSpec,
-    run_m: float,
+    run: int,
 ) -> NDArray[np.int32]:
     """Merge neighbours whose shared border is mostly not a gap in a wall line.
 
@@ -1052,8 +1056,9 @@ def _merge_furniture(
     room at the gaps between furniture and between furniture and walls. Such a border ends on
     furniture or meets a wall at an angle; a doorway's border continues a wall line at both
     ends (:func:`_door_like`). The border of each touching pair is cut into pieces
-    (8-connected); each piece of at least 4 cells is tested with :func:`_door_like`, and pairs
-    whose border is mostly not door-like are merged.
+    (8-connected); each piece of at least 4 cells is tested with :func:`_door_like` (the wall
+    must continue in line for ``run`` cells), and pairs whose border is mostly not door-like
+    are merged.
     """
     import cv2
 
@@ -1062,27 +1067,19 @@ def _merge_furniture(
         return labels
     k3 = np.ones((3, 3), np.uint8)
     blocked = ~space
-    run = max(int(round(run_m / spec.resolution_m)), 2)
     keys_l: list[NDArray[np.int64]] = []
-    pts_l: list[NDArray[np.int64]] = []
-    for u, v, dr, dc in (
-        (labels[:, :-1], labels[:, 1:], 0, 1),
-        (labels[:-1, :], labels[1:, :], 1, 0),
-    ):
-        m = (u != v) & (u > 0) & (v > 0)
-        rr, cc = np.nonzero(m)
-        a, b = u[m].astype(np.int64), v[m].astype(np.int64)
-        key = np.minimum(a, b) * (n + 1) + np.maximum(a, b)
-        keys_l += [key, key]
-        pts_l += [np.stack([rr, cc], 1), np.stack([rr + dr, cc + dc], 1)]
+    cells_l: list[NDArray[np.intp]] = []
+    for codes, first, second in _borders(labels):
+        keys_l += [codes, codes]
+        cells_l += [first, second]
     keys = np.concatenate(keys_l)
-    pts_all = np.concatenate(pts_l)
+    pts_all = np.stack(np.divmod(np.concatenate(cells_l), labels.shape[1]), 1)
     order = np.argsort(keys, kind="stable")
     keys, pts_all = keys[order], pts_all[order]
     uniq, first = np.unique(keys, return_index=True)
     bounds = [*first.tolist(), len(keys)]
     sets = _UnionFind(n)
-    parent, find = sets.parent, sets.find
+    find = sets.find
     for j, code in enumerate(uniq.tolist()):
         pts = np.unique(pts_all[bounds[j] : bounds[j + 1]], axis=0)
         r0, c0 = pts.min(axis=0)
@@ -1103,7 +1100,7 @@ def _merge_furniture(
         if other > door:  # mostly not door-like: one room
             x, y = find(code // (n + 1)), find(code % (n + 1))
             if x != y:
-                parent[max(x, y)] = min(x, y)
+                sets.union(x, y)
     return sets.relabel(labels)
 
 
@@ -1137,9 +1134,8 @@ def _segment_labels(
     if not flooded.any():
         return labels
     if thin is not None:
-        flooded = _merge_furniture(
-            flooded, sub_space, np.ascontiguousarray(thin[box]), sub_spec, p.door_wall_run_m
-        )
+        run = max(int(round(p.door_wall_run_m / spec.resolution_m)), 2)
+        flooded = _merge_furniture(flooded, sub_space, np.ascontiguousarray(thin[box]), run)
     if not occupancy and p.merge_ratio > 0:
         flooded = _merge_open(flooded, sub_space, p.merge_ratio)
     labels[box] = flooded
@@ -1249,13 +1245,14 @@ def _free_pockets(
     if max_px < 1 or not unknown.any():
         return np.zeros_like(unknown)
     parts = _small_parts(unknown, max_px, connectivity=4)
-    ok = parts.inner() & (np.maximum(parts.r1 - parts.r0, parts.c1 - parts.c0) <= max_side)
+    r0, r1, c0, c1 = parts.box
+    ok = parts.inner() & (np.maximum(r1 - r0, c1 - c0) <= max_side)
     if not ok.any():
         return np.zeros_like(unknown)
     # Work in the candidates' bounding box, grown by 2 cells so that their rings are inside.
     win = (
-        slice(max(int(parts.r0[ok].min()) - 2, 0), int(parts.r1[ok].max()) + 2),
-        slice(max(int(parts.c0[ok].min()) - 2, 0), int(parts.c1[ok].max()) + 2),
+        slice(max(int(r0[ok].min()) - 2, 0), int(r1[ok].max()) + 2),
+        slice(max(int(c0[ok].min()) - 2, 0), int(c1[ok].max()) + 2),
     )
     lab = parts.labels
     lab_w = lab[win]
