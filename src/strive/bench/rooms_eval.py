@@ -601,7 +601,7 @@ def perturb(
     speckle: float = 0.0,
     furniture: int = 0,
     explored: float = 1.0,
-    rotate: int = 0,
+    rotate: Literal[0, 1, 2, 3] = 0,
     jagged: float = 0.0,
 ) -> SyntheticFloor:
     """A perturbed copy of ``floor``.
@@ -619,7 +619,7 @@ def perturb(
         door), occupied.
     explored : float
         Share of the floor's width that has been mapped; the rest is unknown (a partial map).
-    rotate : int
+    rotate : {0, 1, 2, 3}
         Quarter turns (``np.rot90``).
     jagged : float
         Share of the free pixels along walls and furniture turned occupied, and of the
@@ -627,6 +627,9 @@ def perturb(
     """
     import cv2
 
+    from strive.core.checks import check_option
+
+    check_option(rotate, "rotate", (0, 1, 2, 3))
     img = floor.image.copy()
     gt = floor.gt_labels.copy()
     res = floor.resolution_m
