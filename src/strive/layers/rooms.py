@@ -461,22 +461,24 @@ def _seeds(
         win = seeds[r0 : r0 + mask.shape[0], c0 : c0 + mask.shape[1]]
         win[mask] = n_seeds
 
-    # A task: (row0, col0, mask of one component at level k within its bbox, k, its area). A
-    # component far above the window (> 4 x) steps two levels at a time: whatever splits off
-    # it in between is still seeded one level later, unless it is small enough to appear and
-    # vanish within one level (then the watershed floods it from its neighbours).
-    tasks: list[tuple[int, int, NDArray[np.bool_], int, int]] = [
-        (0, 0, dist > 0, 0, int(np.count_nonzero(dist > 0)))
+    # A task: (row0, col0, the distance on one component at level k within its bbox and 0
+    # elsewhere, k, its area), so that the component at a deeper level is one comparison
+    # (uint8 when every level fits). A component far above the window (> 4 x) steps two
+    # levels at a time: whatever splits off it in between is still seeded one level later,
+    # unless it is small enough to appear and vanish within one level (then the watershed
+    # floods it from its neighbours).
+    depth = np.minimum(dist, 255).astype(np.uint8) if p.max_iterations < 255 else dist
+    tasks: list[tuple[int, int, NDArray[Any], int, int]] = [
+        (0, 0, depth, 0, int(np.count_nonzero(depth)))
     ]
     while tasks:
-        r0, c0, mask, k0, area0 = tasks.pop()
+        r0, c0, dm, k0, area0 = tasks.pop()
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
-        hh, ww = mask.shape
-        level = mask & (dist[r0 : r0 + hh, c0 : c0 + ww] > k)
+        level = dm > k
         n, lab = _labels(level, connectivity=8)
         if n == 1:  # the component vanishes at this level: seed it as it was
             if area0 >= lo:
-                put(r0, c0, mask)
+                put(r0, c0, dm > k0)
             continue
         if n == 2:  # one component, the whole level (most tasks): no statistics needed
             cells = level.view(np.uint8)
@@ -488,10 +490,11 @@ def _seeds(
             task = area > hi and k < p.max_iterations
             if not task and area < lo:
                 continue
+            box = slice(y, y + bh), slice(x, x + bw)
             # A single component is the whole level; else cut it out of the label image.
-            comp = level[y : y + bh, x : x + bw] if n == 2 else lab[y : y + bh, x : x + bw] == i
+            comp = level[box] if n == 2 else lab[box] == i
             if task:
-                tasks.append((r0 + y, c0 + x, comp, k, area))
+                tasks.append((r0 + y, c0 + x, dm[box] if n == 2 else dm[box] * comp, k, area))
             else:
                 put(r0 + y, c0 + x, comp)
     return seeds
@@ -671,17 +674,22 @@ def _borders(
     ``(codes, first, second)``: ``min * (n + 1) + max`` of the two labels (``n`` the largest
     label) and the flat indices of the two cells, in raster order of the first cell.
     """
-    h, w = labels.shape
+    w = labels.shape[1]
     n1 = int(labels.max()) + 1
+    flat = np.ascontiguousarray(labels).ravel()
     out = []
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)) if diagonal else ((0, 1), (1, 0)):
-        a = labels[: h - dr, max(-dc, 0) : w - max(dc, 0)]
-        b = labels[dr:, max(dc, 0) : w - max(-dc, 0)]
-        m = (a != b) & (a > 0) & (b > 0)
-        rr, cc = np.nonzero(m)
-        la, lb = a[rr, cc].astype(np.int64), b[rr, cc].astype(np.int64)
-        first = rr * w + cc + max(-dc, 0)
-        out.append((np.minimum(la, lb) * n1 + np.maximum(la, lb), first, first + dr * w + dc))
+        # One comparison over the flat grid; the few label changes found are then checked for
+        # row wrap-around and label 0.
+        step = dr * w + dc
+        first = np.flatnonzero(flat[step:] != flat[: max(flat.size - step, 0)])
+        if dc:
+            first = first[first % w != (w - 1 if dc > 0 else 0)]
+        second = first + step
+        la, lb = flat[first].astype(np.int64), flat[second].astype(np.int64)
+        both = (la > 0) & (lb > 0)
+        la, lb, first, second = la[both], lb[both], first[both], second[both]
+        out.append((np.minimum(la, lb) * n1 + np.maximum(la, lb), first, second))
     return out
 
 
@@ -974,7 +982,8 @@ def _flood_padded(
     # same index into four views of ``lab``: no index arithmetic in the sweeps.
     idx = todo + 2 * (todo // w)
     top = int(key.max())
-    depth = (top - key).astype(np.uint16)
+    # (A one-byte key halves the radix sort when the levels fit.)
+    depth = (top - key).astype(np.uint8 if top < 256 else np.uint16)
     # Within a level the sweeps are synchronous, so the order of its cells does not matter.
     idx = idx[np.argsort(depth, kind="stable")]
     ends = np.cumsum(np.bincount(depth, minlength=top + 1)).tolist()
