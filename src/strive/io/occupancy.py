@@ -293,8 +293,29 @@ def classify_pixels(
             alpha_unknown = img[:, :, 1] == 0
             img = img[:, :, :1]
         v = img.astype(np.float64).mean(axis=2)
+    elif img.dtype == np.uint8 and img.size:
+        # One class per pixel value: the rule runs on the 256 values and a lookup table
+        # spreads it over the image (the same masks, without three float images).
+        import cv2
+
+        occ_v, free_v = _pixel_classes(np.arange(256.0), negate, occupied_thresh, free_thresh, mode)
+        src = np.ascontiguousarray(img)
+        occ = cv2.LUT(src, occ_v.view(np.uint8)).view(bool)
+        free = cv2.LUT(src, free_v.view(np.uint8)).view(bool)
+        return occ, free
     else:
         v = img.astype(np.float64)
+    occ, free = _pixel_classes(v, negate, occupied_thresh, free_thresh, mode)
+    if alpha_unknown is not None:
+        occ &= ~alpha_unknown
+        free &= ~alpha_unknown
+    return occ, free
+
+
+def _pixel_classes(
+    v: NDArray[np.float64], negate: bool, occupied_thresh: float, free_thresh: float, mode: str
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Occupied and free masks of pixel values ``v`` (map_server rules; free excludes occupied)."""
     if mode == "raw":
         known = v <= 100
         occ = known & (v >= occupied_thresh * 100)
@@ -304,9 +325,6 @@ def classify_pixels(
         occ = p > occupied_thresh
         free = p < free_thresh
     free &= ~occ
-    if alpha_unknown is not None:
-        occ &= ~alpha_unknown
-        free &= ~alpha_unknown
     return occ, free
 
 
