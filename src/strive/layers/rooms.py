@@ -1160,6 +1160,10 @@ def segment_rooms(
 ) -> RoomSegmentation:
     """Segment a scene into rooms by background dilation and watershed (the paper's method).
 
+    Segments under ``min_room_area_m2`` join a neighbour, then neighbours whose shared border is
+    as wide as the smaller one merge (``merge_ratio``); the relative-width and furniture merges
+    are for occupancy maps (:func:`segment_occupancy`).
+
     Parameters
     ----------
     wall_mask : array_like of bool, shape spec.shape
