@@ -171,6 +171,11 @@ def rasterize_house(
 ) -> RasterHouse:
     """Rasterise one ProcTHOR house into an occupancy map and ground-truth room labels.
 
+    Walls are occupied strips along their segments, cut open at the doors' holes (and, with
+    ``furniture``, floor-standing footprints are occupied); the other cells whose centres lie in
+    a room's floor polygon are free, everything else is unknown. The ground truth is the room
+    index + 1 on the free cells.
+
     Parameters
     ----------
     house : dict

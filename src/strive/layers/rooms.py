@@ -84,6 +84,75 @@ __all__ = [
 FrontierKind = Literal["true", "inner"]
 
 
+@dataclass(frozen=True)
+class RoomRegion:
+    """One room of a segmentation.
+
+    Attributes
+    ----------
+    label : int
+        Its value in :attr:`RoomSegmentation.labels`.
+    area_m2 : float
+        Cell count × cell area, square metres.
+    centroid_xy : (x, y)
+        Mean of the cell centres, world metres.
+    mask : ndarray of bool, shape mask_spec.shape
+        The room's cells within its bounding box.
+    mask_spec : GridSpec
+        The grid of ``mask`` (a window of the segmentation's grid).
+    polygon : shapely.geometry.Polygon
+        Outline (exact cell boundaries, holes included) of its largest connected part, world
+        metres; computed on first access.
+    """
+
+    label: int
+    area_m2: float
+    centroid_xy: tuple[float, float]
+    mask: NDArray[np.bool_] = field(repr=False, compare=False)
+    mask_spec: GridSpec = field(repr=False, compare=False)
+
+    @cached_property
+    def polygon(self) -> Polygon:
+        """Outline of the largest connected part in world metres (empty if none)."""
+        from shapely.geometry import Polygon
+
+        from strive.geometry.polygons import mask_to_polygons
+
+        polys = mask_to_polygons(self.mask, self.mask_spec)
+        return polys[0] if polys else Polygon()
+
+
+@dataclass(frozen=True)
+class RoomSegmentation:
+    """A label image over a grid plus the rooms it holds.
+
+    Attributes
+    ----------
+    labels : ndarray of int32, shape spec.shape
+        0 where there is no room, else the room's label (1..K from the pure functions; the stable
+        ids, positive but not necessarily contiguous, from :class:`RoomLayer`).
+    spec : GridSpec
+        The grid of ``labels``.
+    rooms : tuple of RoomRegion
+        Sorted by label.
+    adjacency : tuple of (int, int)
+        Label pairs ``(a, b)``, ``a < b``, whose cells touch (8-neighbourhood): rooms one can walk
+        between through free space (a doorway or an opening); a wall between them separates them.
+    """
+
+    labels: NDArray[np.int32]
+    spec: GridSpec
+    rooms: tuple[RoomRegion, ...]
+    adjacency: tuple[tuple[int, int], ...]
+
+    def room(self, label: int) -> RoomRegion:
+        """The room with this label; :class:`InputError` if there is none."""
+        for r in self.rooms:
+            if r.label == label:
+                return r
+        raise InputError(f"label {label} is not a room of this segmentation")
+
+
 class RoomParams(FrozenModel):
     """Parameters of the room segmentation (defaults: DESIGN.md §4 and the authors' code).
 
@@ -179,75 +248,6 @@ class RoomParams(FrozenModel):
                 f"({self.seed_max_area_m2})"
             )
         return self
-
-
-@dataclass(frozen=True)
-class RoomRegion:
-    """One room of a segmentation.
-
-    Attributes
-    ----------
-    label : int
-        Its value in :attr:`RoomSegmentation.labels`.
-    area_m2 : float
-        Cell count × cell area, square metres.
-    centroid_xy : (x, y)
-        Mean of the cell centres, world metres.
-    mask : ndarray of bool, shape mask_spec.shape
-        The room's cells within its bounding box.
-    mask_spec : GridSpec
-        The grid of ``mask`` (a window of the segmentation's grid).
-    polygon : shapely.geometry.Polygon
-        Outline (exact cell boundaries, holes included) of its largest connected part, world
-        metres; computed on first access.
-    """
-
-    label: int
-    area_m2: float
-    centroid_xy: tuple[float, float]
-    mask: NDArray[np.bool_] = field(repr=False, compare=False)
-    mask_spec: GridSpec = field(repr=False, compare=False)
-
-    @cached_property
-    def polygon(self) -> Polygon:
-        """Outline of the largest connected part in world metres (empty if none)."""
-        from shapely.geometry import Polygon
-
-        from strive.geometry.polygons import mask_to_polygons
-
-        polys = mask_to_polygons(self.mask, self.mask_spec)
-        return polys[0] if polys else Polygon()
-
-
-@dataclass(frozen=True)
-class RoomSegmentation:
-    """A label image over a grid plus the rooms it holds.
-
-    Attributes
-    ----------
-    labels : ndarray of int32, shape spec.shape
-        0 where there is no room, else the room's label (1..K from the pure functions; the stable
-        ids, positive but not necessarily contiguous, from :class:`RoomLayer`).
-    spec : GridSpec
-        The grid of ``labels``.
-    rooms : tuple of RoomRegion
-        Sorted by label.
-    adjacency : tuple of (int, int)
-        Label pairs ``(a, b)``, ``a < b``, whose cells touch (8-neighbourhood): rooms one can walk
-        between through free space (a doorway or an opening); a wall between them separates them.
-    """
-
-    labels: NDArray[np.int32]
-    spec: GridSpec
-    rooms: tuple[RoomRegion, ...]
-    adjacency: tuple[tuple[int, int], ...]
-
-    def room(self, label: int) -> RoomRegion:
-        """The room with this label; :class:`InputError` if there is none."""
-        for r in self.rooms:
-            if r.label == label:
-                return r
-        raise InputError(f"label {label} is not a room of this segmentation")
 
 
 # --------------------------------------------------------------------------- helpers
