@@ -1016,24 +1016,6 @@ class ObjectLayer:
 # object-viewpoint edges
 
 
-def _lines_of_sight(
-    grid: NDArray[np.bool_], starts: NDArray[np.int64], ends: NDArray[np.int64]
-) -> NDArray[np.bool_]:
-    """:func:`lines_of_sight`, called per group of equal sample count.
-
-    ``lines_of_sight`` samples every segment of a call as finely as the call's longest one,
-    so one segment's answer could depend on the others; grouping by the segment's own sample
-    count makes every answer equal to that of a call with the segment alone.
-    """
-    out = np.zeros(starts.shape[0], dtype=bool)
-    length = np.hypot(*(ends - starts).T.astype(np.float64))
-    k = np.ceil(length / 0.5).astype(np.int64)
-    for kk in np.unique(k):
-        sel = np.flatnonzero(k == kk)
-        out[sel] = lines_of_sight(grid, starts[sel], ends[sel])
-    return out
-
-
 def object_viewpoint_edges(
     objects: Sequence[ObjectNode],
     viewpoints: Sequence[ViewpointNode],
@@ -1131,7 +1113,7 @@ def object_viewpoint_edges(
     def check(mask: NDArray[np.bool_]) -> None:
         idx = np.flatnonzero((mask & ok_bounds & ~inside).ravel())
         if idx.size:
-            seen_flat[idx] = _lines_of_sight(grid, start_c[idx], end_c[idx])
+            seen_flat[idx] = lines_of_sight(grid, start_c[idx], end_c[idx])
 
     check(dist <= radius)
     covered = seen & (dist <= radius)
