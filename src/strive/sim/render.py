@@ -479,6 +479,29 @@ class Renderer:
             instance_ids=np.ascontiguousarray(ids, dtype=np.int32),
         )
 
+    def _walls_in_view(
+        self,
+        origin: NDArray[np.float64],
+        fwd: NDArray[np.float64],
+        right: NDArray[np.float64],
+        t_half: float,
+    ) -> NDArray[np.intp]:
+        """Indices (in order) of the wall pieces a ray of the image may hit.
+
+        A ray hits at ``along > 0`` with ``|across| <= t_half · along`` (camera axes ``fwd``,
+        ``right``; ``t_half`` the largest ``|x / z|`` of the image). A piece whose two ends lie
+        more than 1 mm outside the same one of these half-planes (behind the camera, beyond
+        the left or the right image edge) cannot be hit, so leaving it out changes no pixel.
+        """
+        rel0 = self._w_p0 - origin
+        rel1 = rel0 + self._w_e
+        a0, a1 = rel0 @ fwd, rel1 @ fwd
+        c0, c1 = rel0 @ right, rel1 @ right
+        m = 1e-3 * (1.0 + t_half)
+        out = ((a0 < -m) & (a1 < -m)) | ((t_half * a0 - c0 < -m) & (t_half * a1 - c1 < -m))
+        out |= (t_half * a0 + c0 < -m) & (t_half * a1 + c1 < -m)
+        return np.flatnonzero(~out)
+
     def _render_level(self, camera2world: Pose3D, cam: CameraIntrinsics) -> RenderedFrame:
         rot = camera2world.rotation
         h_img, w_img = cam.height, cam.width
@@ -510,11 +533,17 @@ class Renderer:
         spans_t: list[NDArray[np.float64]] = []
         spans_col: list[NDArray[np.float64]] = []
         spans_id: list[NDArray[np.int32]] = []
-        if len(self._w_p0):
+        t_half = float(np.max(np.abs(xn_all)))
+        k_in = self._walls_in_view(origin, fwd, right, t_half)
+        if len(self._w_p0) and not k_in.size:
+            stop_col = np.tile(np.asarray(_CEILING, dtype=np.float64), (w_img, 1))
+        if k_in.size:
+            w_n, w_full, w_inside = self._w_n[k_in], self._w_full[k_in], self._w_inside[k_in]
+            w_col, w_bot, w_top = self._w_col[k_in], self._w_bot[k_in], self._w_top[k_in]
             # Ray u: origin + z * (fwd + xn_u * right); wall k: p0_k + s * e_k. With 2-D
             # cross products every (u, k) term is a_k + xn_u * b_k.
-            rel = self._w_p0 - origin  # (K, 2)
-            e = self._w_e
+            rel = self._w_p0[k_in] - origin  # (K, 2)
+            e = self._w_e[k_in]
             xn = xn_all[:, None]
             z_num = rel[:, 0] * e[:, 1] - rel[:, 1] * e[:, 0]
             denom = (fwd[0] * e[:, 1] - fwd[1] * e[:, 0]) + xn * (
@@ -530,26 +559,26 @@ class Renderer:
             hit = (z > _EPS) & (s >= -1e-9) & (s <= 1 + 1e-9) & (np.abs(denom) > 1e-12)
             # 0.1 mm farther for walls seen from the back, so that the face of the camera's
             # room wins over a coincident wall of the next room
-            cam_side = np.sign(-(rel[:, 0] * self._w_n[:, 0] + rel[:, 1] * self._w_n[:, 1]))
-            z = z + 1e-4 * ((cam_side != self._w_inside) & (self._w_inside != 0))
-            zf = np.where(hit & self._w_full, z, np.inf)
+            cam_side = np.sign(-(rel[:, 0] * w_n[:, 0] + rel[:, 1] * w_n[:, 1]))
+            z = z + 1e-4 * ((cam_side != w_inside) & (w_inside != 0))
+            zf = np.where(hit & w_full, z, np.inf)
             k_stop = np.argmin(zf, axis=1)
             cols = np.arange(w_img)
             z_stop = zf[cols, k_stop]
             unit = dirs / np.hypot(dirs[:, 0], dirs[:, 1])[:, None]
-            n_stop = self._w_n[k_stop]
+            n_stop = w_n[k_stop]
             shade_stop = 0.6 + 0.4 * np.abs(unit[:, 0] * n_stop[:, 0] + unit[:, 1] * n_stop[:, 1])
-            stop_col = self._w_col[k_stop] * shade_stop[:, None]
+            stop_col = w_col[k_stop] * shade_stop[:, None]
             stop_col[~np.isfinite(z_stop)] = _CEILING
-            part = hit & ~self._w_full & (z < z_stop[:, None])
+            part = hit & ~w_full & (z < z_stop[:, None])
             uu, kk = np.nonzero(part)
-            n_part = self._w_n[kk]
+            n_part = w_n[kk]
             shade_part = 0.6 + 0.4 * np.abs(unit[uu, 0] * n_part[:, 0] + unit[uu, 1] * n_part[:, 1])
             spans_u.append(uu)
             spans_z.append(z[uu, kk])
-            spans_b.append(self._w_bot[kk])
-            spans_t.append(self._w_top[kk])
-            spans_col.append(self._w_col[kk] * shade_part[:, None])
+            spans_b.append(w_bot[kk])
+            spans_t.append(w_top[kk])
+            spans_col.append(w_col[kk] * shade_part[:, None])
             spans_id.append(np.zeros(len(uu), dtype=np.int32))
 
         # Boxes -------------------------------------------------------------------------
@@ -558,7 +587,6 @@ class Renderer:
             vc_ = self._b_c - origin
             along = vc_ @ fwd
             across = vc_ @ right
-            t_half = float(np.max(np.abs(xn_all)))
             norm = math.sqrt(1 + t_half * t_half)
             keep = (along >= -self._b_rad) & (
                 (np.abs(across) - along * t_half) / norm <= self._b_rad
@@ -681,9 +709,11 @@ class Renderer:
             np.minimum.at(keys, pix, k)
 
         # Little-endian int64 -> (low word = surface index, high word = float32 depth bits).
-        words = keys.view(np.int32).reshape(h_img, w_img, 2)
-        winner = np.ascontiguousarray(words[..., 0])
-        depth = np.ascontiguousarray(words[..., 1]).view(np.float32)
+        # The surface index is taken as intp (masking the low word), so the two table
+        # look-ups below need no index conversion.
+        winner = np.bitwise_and(keys, np.int64(0xFFFFFFFF)).reshape(h_img, w_img)
+        depth = np.ascontiguousarray(keys.view(np.int32).reshape(h_img, w_img, 2)[..., 1])
+        depth = depth.view(np.float32)
         rgba = np.take(table_rgba, winner)
         horizon = min(h_img, max(0, math.floor(vc) + 1))  # floor pixels lie below this row
         if horizon < h_img:
