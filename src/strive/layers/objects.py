@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
@@ -253,6 +253,33 @@ def voxel_downsample(
         else check_array(weights, "weights", shape=(p.shape[0],), dtype=np.float64)
     )
     return _voxel_downsample(p, v, w)
+
+
+def _near_distances(
+    pts: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    radius: float,
+    tree: Callable[[], cKDTree],
+) -> NDArray[np.float64]:
+    """Distance from each of ``pts`` to its nearest point of a set with bounding box
+    ``lo..hi``, or inf beyond ``radius``.
+
+    Only the points inside the box grown by ``radius`` are queried (the others are farther than
+    ``radius`` from every point of the set), so the answer is the KD-tree query's, exactly;
+    ``tree`` builds or returns the set's tree and is called only when a point needs it.
+    """
+    pad = radius * (1.0 + 1e-9) + 1e-12  # a point on the grown box is still queried
+    near = np.all((pts >= lo - pad) & (pts <= hi + pad), axis=1)
+    n_near = int(np.count_nonzero(near))
+    if n_near == pts.shape[0]:
+        d, _ = tree().query(pts, k=1, distance_upper_bound=radius)
+        return np.asarray(d, dtype=np.float64)
+    dist = np.full(pts.shape[0], np.inf)
+    if n_near:
+        d, _ = tree().query(pts[near], k=1, distance_upper_bound=radius)
+        dist[near] = d
+    return dist
 
 
 def _voxel_keys(p: NDArray[np.float64], voxel: float) -> NDArray[np.int64]:
@@ -833,22 +860,30 @@ class ObjectLayer:
 
     def _overlap(self, pts: NDArray[np.float64], t: _Track) -> tuple[float, NDArray[np.float64]]:
         """Share of ``pts`` within ``merge_radius_m`` of ``t``, and each point's distance (inf beyond)."""
-        d, _ = t.kdtree().query(pts, k=1, distance_upper_bound=self.config.merge_radius_m)
-        dist: NDArray[np.float64] = np.asarray(d, dtype=np.float64)
+        r = self.config.merge_radius_m
+        dist = _near_distances(pts, self._lo[t.id], self._hi[t.id], r, t.kdtree)
         return float(np.count_nonzero(np.isfinite(dist)) / pts.shape[0]), dist
 
-    def _share_near(self, pts: NDArray[np.float64], other: NDArray[np.float64]) -> float:
-        """Share of ``pts`` within ``merge_radius_m`` of ``other`` (KD-tree over ``other``)."""
+    def _share_near(
+        self,
+        pts: NDArray[np.float64],
+        other: NDArray[np.float64],
+        other_lo: NDArray[np.float64],
+        other_hi: NDArray[np.float64],
+    ) -> float:
+        """Share of ``pts`` within ``merge_radius_m`` of ``other`` (box ``other_lo..other_hi``)."""
         from scipy.spatial import cKDTree
 
-        d, _ = cKDTree(other).query(pts, k=1, distance_upper_bound=self.config.merge_radius_m)
+        r = self.config.merge_radius_m
+        d = _near_distances(pts, other_lo, other_hi, r, lambda: cKDTree(other))
         return float(np.count_nonzero(np.isfinite(d)) / pts.shape[0])
 
     def _best_match(
         self, pts: NDArray[np.float64], label: str
     ) -> tuple[int | None, NDArray[np.float64] | None]:
         cfg = self.config
-        cands = self._near_boxes(pts.min(axis=0), pts.max(axis=0))
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        cands = self._near_boxes(lo, hi)
         best, best_share, best_d = None, cfg.merge_overlap, None
         for c in cands:
             t = self._tracks[int(c)]
@@ -858,7 +893,7 @@ class ObjectLayer:
             if (
                 cfg.label_guard
                 and t.label() != label
-                and self._share_near(t.points, pts) < cfg.merge_overlap
+                and self._share_near(t.points, pts, lo, hi) < cfg.merge_overlap
             ):
                 continue  # e.g. a mug on a table: only the mug overlaps the table
             best, best_share, best_d = int(c), share, d
