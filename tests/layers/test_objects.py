@@ -815,3 +815,30 @@ def test_labels_are_canonical_when_they_enter_the_layer() -> None:
     assert set(node.label_votes) == {"plant"}
     assert layer.candidates("Plant") == layer.candidates("potted plants") == [0]
     assert layer.candidates("chair") == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n_set=st.integers(1, 60),
+    n_pts=st.integers(1, 80),
+    radius=st.floats(0.01, 0.6),
+    offset=st.floats(-1.5, 1.5),
+)
+def test_box_pruned_distances_equal_the_plain_kd_tree_query(
+    seed: int, n_set: int, n_pts: int, radius: float, offset: float
+) -> None:
+    from scipy.spatial import cKDTree
+
+    from strive.layers.objects import _near_distances
+
+    rng = np.random.default_rng(seed)
+    other = rng.uniform(0.0, 1.0, (n_set, 3))
+    pts = rng.uniform(0.0, 1.0, (n_pts, 3)) + np.array([offset, 0.0, 0.0])
+    # points exactly on the grown box face are included in the query
+    pts[0] = other.max(axis=0) + np.array([radius, 0.0, 0.0])
+    plain, _ = cKDTree(other).query(pts, k=1, distance_upper_bound=radius)
+    pruned = _near_distances(
+        pts, other.min(axis=0), other.max(axis=0), radius, lambda: cKDTree(other)
+    )
+    np.testing.assert_array_equal(pruned, plain)
