@@ -64,12 +64,6 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-Backend = Literal["local", "ray"]
-BACKENDS: tuple[Backend, ...] = get_args(Backend)
-
-Ablation = Literal["early_stop", "penalty", "verification", "room_selection"]
-ABLATIONS: tuple[Ablation, ...] = get_args(Ablation)
-
 #: ``settings.json`` keys that change results; a rerun must match them (DESIGN.md §9).
 RESULT_KEYS: tuple[str, ...] = (
     "seed",
@@ -88,6 +82,12 @@ RESULT_KEYS: tuple[str, ...] = (
     "stats_sha256",
     "stats_split",
 )
+
+
+Ablation = Literal["early_stop", "penalty", "verification", "room_selection"]
+"""A switch of :class:`~strive.policy.PolicyConfig` to turn off (:func:`ablation_config`): the
+early stop, the time penalty, target verification or the VLM's room selection."""
+ABLATIONS: tuple[Ablation, ...] = get_args(Ablation)
 
 
 def ablation_config(base: PolicyConfig, ablation: Ablation) -> PolicyConfig:
@@ -252,6 +252,11 @@ class EpisodeSpec:
     index: int
     house_index: int
     seed: int
+
+
+Backend = Literal["local", "ray"]
+"""Where episodes run: ``"local"`` in worker processes of this machine, ``"ray"`` as Ray tasks."""
+BACKENDS: tuple[Backend, ...] = get_args(Backend)
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 RecordFormat = Literal["tum", "mcap"]
+"""Recording formats: ``"tum"``, a TUM RGB-D folder (``rgb.txt``, ``depth.txt``,
+``groundtruth.txt`` and the images); ``"mcap"``, a ROS 2 bag folder with one ``.mcap`` file."""
 RECORD_FORMATS: tuple[RecordFormat, ...] = get_args(RecordFormat)
 #: Seconds between recorded frames (a virtual 10 Hz clock starting at 1 s).
 FRAME_PERIOD_S = 0.1

@@ -67,6 +67,7 @@ __all__ = [
 ]
 
 DetectorProfile = Literal["perfect", "realistic"]
+"""The simulated detector: ground-truth boxes, or seeded detector errors (module docstring)."""
 PROFILES: tuple[DetectorProfile, ...] = get_args(DetectorProfile)
 
 #: The AI2-THOR object types (asset database) plus those the procedural generator uses.

@@ -77,6 +77,8 @@ __all__ = [
 
 
 Difficulty = Literal["any", "hard"]
+"""Which starts :func:`generate_episodes` may draw: ``"any"``, no condition of its own;
+``"hard"``, only the starts of hard episodes (:func:`is_hard`)."""
 DIFFICULTIES: tuple[Difficulty, ...] = get_args(Difficulty)
 
 #: A hard episode's house has at least this many rooms ...

@@ -63,9 +63,6 @@ __all__ = [
     "noise_sha256",
 ]
 
-NoiseLevel = Literal["ideal", "realistic"]
-NOISE_LEVELS: tuple[NoiseLevel, ...] = get_args(NoiseLevel)
-
 
 class ActuationModel(FrozenModel):
     """Gaussian actuation error per action (means are magnitudes; see the module notes)."""
@@ -158,6 +155,11 @@ class NoiseConfig(FrozenModel):
     def enabled(self) -> bool:
         """Whether any model is on."""
         return any(m is not None for m in (self.actuation, self.odometry, self.depth))
+
+
+NoiseLevel = Literal["ideal", "realistic"]
+"""A key of :data:`NOISE_CONFIGS`: every noise model off, or the measured defaults."""
+NOISE_LEVELS: tuple[NoiseLevel, ...] = get_args(NoiseLevel)
 
 
 NOISE_CONFIGS: dict[NoiseLevel, NoiseConfig] = {
