@@ -83,27 +83,18 @@ class FrameUpdate:
 
 @dataclass(frozen=True, eq=False)
 class RefreshResult:
-    """What :meth:`SceneGraphBuilder.refresh` produced.
-
-    Attributes
-    ----------
-    graph : SceneGraph
-        The new scene graph.
-    viewpoints : ViewpointUpdate
-        The viewpoint layer's report.
-    rooms : RoomSegmentation
-        The room segmentation of the current map.
-    frontier_clusters : list of FrontierCluster
-        Frontier clusters of the current map (agent neighbourhood excluded).
-    true_clusters : ndarray of bool
-        Per cluster, whether it is a true frontier (room boundary) rather than an inner one.
-    """
+    """What :meth:`SceneGraphBuilder.refresh` produced."""
 
     graph: SceneGraph
+    """The new scene graph."""
     viewpoints: ViewpointUpdate
+    """The viewpoint layer's report."""
     rooms: RoomSegmentation
+    """The room segmentation of the current map."""
     frontier_clusters: list[FrontierCluster]
+    """Frontier clusters of the current map (agent neighbourhood excluded)."""
     true_clusters: NDArray[np.bool_]
+    """Per cluster, whether it is a true frontier (room boundary) rather than an inner one."""
 
 
 class SceneGraphBuilder:

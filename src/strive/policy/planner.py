@@ -70,21 +70,15 @@ def snap_to_traversable(
 
 @dataclass(frozen=True, eq=False)
 class DistanceField:
-    """Path lengths from one source cell to every cell of a grid.
-
-    Attributes
-    ----------
-    spec : GridSpec
-        The grid.
-    lengths_m : ndarray of float64, shape (H, W)
-        Path length in metres from the source along the cheapest path (``inf`` unreachable).
-    source : (int, int)
-        The source cell.
-    """
+    """Path lengths from one source cell to every cell of a grid."""
 
     spec: GridSpec
+    """The grid."""
     lengths_m: NDArray[np.float64]
+    """Path length in metres from the source along the cheapest path, shape ``spec.shape``
+    (``inf``: unreachable)."""
     source: tuple[int, int]
+    """The source cell ``(row, col)``."""
     _traversable: NDArray[np.bool_]
     _mcp: Any
     _offset: tuple[int, int] = (0, 0)

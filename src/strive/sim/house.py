@@ -57,21 +57,14 @@ def _xy(value: tuple[float, float] | NDArray[np.float64], name: str) -> tuple[fl
 
 @dataclass(frozen=True)
 class HouseRoom:
-    """One room: its id, ProcTHOR room type and floor polygon (world ``(x, y)`` metres).
-
-    Attributes
-    ----------
-    id : int
-        Room number (``"room|<id>"`` in ProcTHOR). Unique within a house.
-    room_type : str
-        ``"Kitchen"``, ``"LivingRoom"``, ``"Bedroom"`` or ``"Bathroom"`` (any string is kept).
-    polygon : tuple of (x, y)
-        Simple polygon of at least three vertices, either orientation.
-    """
+    """One room: its id, ProcTHOR room type and floor polygon (world ``(x, y)`` metres)."""
 
     id: int
+    """Room number (``"room|<id>"`` in ProcTHOR). Unique within a house."""
     room_type: str
+    """``"Kitchen"``, ``"LivingRoom"``, ``"Bedroom"`` or ``"Bathroom"`` (any string is kept)."""
     polygon: tuple[tuple[float, float], ...]
+    """Simple polygon of at least three ``(x, y)`` vertices, either orientation."""
 
     def __post_init__(self) -> None:
         pts = tuple(_xy(p, "polygon vertex") for p in self.polygon)
@@ -125,25 +118,18 @@ class WallHole:
 
 @dataclass(frozen=True)
 class Wall:
-    """A zero-thickness vertical wall from ``start_xy`` to ``end_xy``, ``height_m`` tall.
-
-    Attributes
-    ----------
-    start_xy, end_xy : (x, y)
-        End points in metres.
-    height_m : float
-        Height above the floor.
-    holes : tuple of WallHole
-        Door and window openings along the wall.
-    room_id : int or None
-        The room the wall faces, when known.
-    """
+    """A zero-thickness vertical wall from ``start_xy`` to ``end_xy``, ``height_m`` tall."""
 
     start_xy: tuple[float, float]
+    """First end point ``(x, y)`` in metres."""
     end_xy: tuple[float, float]
+    """Second end point ``(x, y)`` in metres."""
     height_m: float = DEFAULT_WALL_HEIGHT_M
+    """Height above the floor."""
     holes: tuple[WallHole, ...] = ()
+    """Door and window openings along the wall."""
     room_id: int | None = None
+    """The room the wall faces, when known."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_xy", _xy(self.start_xy, "start_xy"))
@@ -193,36 +179,25 @@ class Wall:
 
 @dataclass(frozen=True)
 class SimObject:
-    """An object as an oriented box.
-
-    Attributes
-    ----------
-    instance_id : int
-        ``>= 1``, unique within a house; the value of its pixels in instance renders.
-    object_type : str
-        ProcTHOR type name (``"Bed"``, ``"HousePlant"``, ``"ObjaPainting"`` ...).
-    label : str
-        Detector label (:func:`strive.sim.labels.label_for_type`).
-    room_id : int or None
-        The room that holds it.
-    center : (x, y, z)
-        Centre of the box in metres; ``z`` is the height of its middle above the floor.
-    size : (sx, sy, sz)
-        Full extents in metres along its front, its left and up.
-    yaw_rad : float
-        Heading of its front, counter-clockwise from +x.
-    parent_id : int or None
-        ``instance_id`` of the object it stands on or in (ProcTHOR ``children``).
-    """
+    """An object as an oriented box."""
 
     instance_id: int
+    """``>= 1``, unique within a house; the value of its pixels in instance renders."""
     object_type: str
+    """ProcTHOR type name (``"Bed"``, ``"HousePlant"``, ``"ObjaPainting"`` ...)."""
     label: str
+    """Detector label (:func:`strive.sim.labels.label_for_type`)."""
     room_id: int | None
+    """The room that holds it (``None``: none does)."""
     center: tuple[float, float, float]
+    """Centre ``(x, y, z)`` of the box in metres; ``z`` is the height of its middle above the
+    floor."""
     size: tuple[float, float, float]
+    """Full extents ``(sx, sy, sz)`` in metres along its front, its left and up."""
     yaw_rad: float = 0.0
+    """Heading of its front, counter-clockwise from +x."""
     parent_id: int | None = None
+    """``instance_id`` of the object it stands on or in (ProcTHOR ``children``), or ``None``."""
 
     def __post_init__(self) -> None:
         if isinstance(self.instance_id, bool) or int(self.instance_id) < 1:
@@ -257,26 +232,20 @@ class SimObject:
 
 @dataclass(frozen=True)
 class House:
-    """A one-storey house: rooms, walls and objects.
-
-    Attributes
-    ----------
-    house_id : str
-        A name (``"procthor-multiroom.jsonl.gz#3"``, ``"procedural-5-seed..."``).
-    rooms, walls, objects : tuples
-        The parts, see :class:`HouseRoom`, :class:`Wall`, :class:`SimObject`.
-    skipped_objects : int
-        Objects of the source that were left out because their size is unknown.
-    source : str
-        Where it came from (a file path, ``"procedural"`` ...).
-    """
+    """A one-storey house: rooms, walls and objects."""
 
     house_id: str
+    """A name (``"procthor-multiroom.jsonl.gz#3"``, ``"procedural-5-seed..."``)."""
     rooms: tuple[HouseRoom, ...]
+    """The rooms (:class:`HouseRoom`), with unique ids."""
     walls: tuple[Wall, ...]
+    """The walls (:class:`Wall`)."""
     objects: tuple[SimObject, ...]
+    """The objects (:class:`SimObject`), with unique instance ids."""
     skipped_objects: int = 0
+    """Objects of the source that were left out because their size is unknown."""
     source: str = ""
+    """Where it came from (a file path, ``"procedural"`` ...)."""
     _by_id: dict[int, SimObject] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -28,37 +28,26 @@ __all__ = ["ReplayFrame", "write_replay_gif"]
 
 @dataclass(frozen=True, eq=False)
 class ReplayFrame:
-    """One moment of an episode.
-
-    Attributes
-    ----------
-    step : int
-        Actions taken so far.
-    spec : GridSpec
-        Grid of the arrays (the map's grid at that moment).
-    free, obstacle : ndarray of bool, shape spec.shape
-        Known free floor and obstacles.
-    frontier : ndarray of bool, optional
-        Frontier cells.
-    room_labels : ndarray of int, optional
-        Room label image on ``spec`` (0 = none, else the room id).
-    graph : SceneGraph, optional
-        Viewpoints, objects and rooms of that moment.
-    trajectory_xy : sequence of (x, y)
-        The path walked so far, metres.
-    caption : str
-        Printed under the map (e.g. the decision of the moment).
-    """
+    """One moment of an episode."""
 
     step: int
+    """Actions taken so far."""
     spec: GridSpec
+    """Grid of the arrays (the map's grid at that moment)."""
     free: NDArray[np.bool_]
+    """Known free floor, shape ``spec.shape``."""
     obstacle: NDArray[np.bool_]
+    """Known obstacles, shape ``spec.shape``."""
     frontier: NDArray[np.bool_] | None = None
+    """Frontier cells, shape ``spec.shape`` (``None``: not drawn)."""
     room_labels: NDArray[np.integer[Any]] | None = None
+    """Room label image on ``spec`` (0 = none, else the room id; ``None``: not drawn)."""
     graph: SceneGraph | None = None
+    """Viewpoints, objects and rooms of that moment (``None``: not drawn)."""
     trajectory_xy: Sequence[tuple[float, float]] = ()
+    """The path walked so far, ``(x, y)`` in metres."""
     caption: str = ""
+    """Printed under the map (e.g. the decision of the moment)."""
 
 
 def write_replay_gif(
@@ -73,6 +62,10 @@ def write_replay_gif(
     dpi: int = 72,
 ) -> Path:
     """Draw ``frames`` into an animated GIF at ``path`` (written atomically).
+
+    Every frame shows its map, scene graph and path in one shared view (the extent of all
+    frames' maps, paths and goals), so the picture does not jump as the map grows; the title
+    and the frame's step stand above it and up to three lines of its caption below.
 
     Parameters
     ----------
