@@ -15,14 +15,33 @@ strive.core.errors.ConfigurationError: Cfg: resolution_m: Input should be greate
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from pydantic._internal._model_construction import ModelMetaclass
 
 from strive.core.errors import ConfigurationError
 
-__all__ = ["FrozenModel", "describe_validation_error"]
+__all__ = [
+    "FrozenModel",
+    "NonNegFloat",
+    "NonNegInt",
+    "PosFloat",
+    "PosInt",
+    "UnitFloat",
+    "describe_validation_error",
+]
+
+PosInt = Annotated[int, Field(ge=1)]
+"""A field constraint: an integer ``>= 1``."""
+NonNegInt = Annotated[int, Field(ge=0)]
+"""A field constraint: an integer ``>= 0``."""
+PosFloat = Annotated[float, Field(gt=0.0)]
+"""A field constraint: a float ``> 0``."""
+NonNegFloat = Annotated[float, Field(ge=0.0)]
+"""A field constraint: a float ``>= 0``."""
+UnitFloat = Annotated[float, Field(ge=0.0, le=1.0)]
+"""A field constraint: a float in ``[0, 1]``."""
 
 
 def describe_validation_error(owner: str, exc: ValidationError) -> str:
