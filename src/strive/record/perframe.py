@@ -89,6 +89,8 @@ def read_frame_folder(
     Returns
     -------
     Recording
+        Every frame with a depth image and a valid pose file; ``skipped`` counts the others
+        (``no_depth``, ``no_pose``, ``bad_pose``).
     """
     import cv2
 

@@ -147,6 +147,8 @@ def read_tum(
     Returns
     -------
     Recording
+        Every colour image with a depth image within ``max_dt_s`` and a pose within
+        ``max_pose_dt_s``; ``skipped`` counts the others (``no_depth``, ``no_pose``).
     """
     root = Path(folder)
     if not is_tum_folder(root):
