@@ -32,7 +32,7 @@ for metrics only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -109,12 +109,19 @@ class RobotTruth:
     """Ground truth of the simulated agent (for metrics only)."""
 
     x: float
+    """True position, world metres."""
     y: float
+    """True position, world metres."""
     yaw_rad: float
-    path_length_m: float
-    collisions: int
-    steps: int
-    stopped: bool
+    """True heading, counter-clockwise from +x, wrapped to ``[-pi, pi]``."""
+    path_length_m: float = 0.0
+    """Distance actually travelled."""
+    collisions: int = 0
+    """Forward steps that ended at an obstacle (a turn's small shift under noise never counts)."""
+    steps: int = 0
+    """Actions taken (``stop`` included; none after it)."""
+    stopped: bool = False
+    """Whether ``stop`` was called."""
 
 
 class SimRobot:
@@ -192,15 +199,11 @@ class SimRobot:
                 f"start_xy {tuple(float(v) for v in xy)} is not traversable in house "
                 f"{house.house_id!r}"
             )
-        self._x, self._y = float(xy[0]), float(xy[1])
-        self._yaw = _wrap(check_finite_float(start_yaw_rad, "start_yaw_rad"))
-        self._bx, self._by, self._byaw = self._x, self._y, self._yaw
+        yaw = _wrap(check_finite_float(start_yaw_rad, "start_yaw_rad"))
+        self._truth = RobotTruth(x=float(xy[0]), y=float(xy[1]), yaw_rad=yaw)
+        self._bx, self._by, self._byaw = self._truth.x, self._truth.y, yaw
         dark = self._model.depth.dark_surface_types if self._model and self._model.depth else ()
         self._dark_ids = frozenset(o.instance_id for o in house.objects if o.object_type in dark)
-        self._path = 0.0
-        self._collisions = 0
-        self._steps = 0
-        self._stopped = False
 
     @classmethod
     def from_episode(cls, house: House, episode: Episode, **kwargs: Any) -> SimRobot:
@@ -225,15 +228,7 @@ class SimRobot:
     @property
     def truth(self) -> RobotTruth:
         """Pose, path length, collisions, steps and stop flag (for metrics only)."""
-        return RobotTruth(
-            x=self._x,
-            y=self._y,
-            yaw_rad=self._yaw,
-            path_length_m=self._path,
-            collisions=self._collisions,
-            steps=self._steps,
-            stopped=self._stopped,
-        )
+        return self._truth
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -244,13 +239,15 @@ class SimRobot:
     def believed_xy_yaw(self) -> tuple[float, float, float]:
         """The pose the robot believes it has (odometry); the true pose without noise."""
         if self._model is None:
-            return (self._x, self._y, self._yaw)
+            t = self._truth
+            return (t.x, t.y, t.yaw_rad)
         return (self._bx, self._by, self._byaw)
 
     # Robot protocol ---------------------------------------------------------------------
     def camera_pose(self) -> Pose3D:
         """The optical-frame ``camera2world`` pose of the current (true) state."""
-        return Pose3D.camera_from_base(self._x, self._y, self._yaw, height_m=self.camera_height_m)
+        t = self._truth
+        return Pose3D.camera_from_base(t.x, t.y, t.yaw_rad, height_m=self.camera_height_m)
 
     def observe(self) -> SimObservation:
         """Render the current view (with noise: noisy depth, believed camera pose)."""
@@ -276,7 +273,7 @@ class SimRobot:
             depth=depth,
             camera2world=believed,
             intrinsics=self._renderer.intrinsics,
-            step=self._steps,
+            step=self._truth.steps,
             instance_ids=frame.instance_ids,
         )
 
@@ -286,13 +283,13 @@ class SimRobot:
         After ``stop`` the episode is over: later actions are ignored (and not counted).
         """
         check_option(action, "action", ACTIONS)
-        if self._stopped:
+        if self._truth.stopped:
             return
-        self._steps += 1
+        self._truth = replace(self._truth, steps=self._truth.steps + 1)
         noise = self._noise
         rng = self._rng
         if action == "stop":
-            self._stopped = True
+            self._truth = replace(self._truth, stopped=True)
             return
         if self._model is not None and rng is not None:
             self._act_modelled(action, self._model, rng)
@@ -302,16 +299,20 @@ class SimRobot:
             d = sign * self.turn_step_rad
             if noise is not None and rng is not None:
                 d += float(rng.normal(0.0, noise.turn_std_rad))
-            self._yaw = _wrap(self._yaw + d)
+            self._turn_to(self._truth.yaw_rad + d)
             return
         dist, lateral, dyaw = self.forward_step_m, 0.0, 0.0
         if noise is not None and rng is not None:
             dist = max(0.0, dist + float(rng.normal(0.0, noise.forward_std_m)))
             lateral = float(rng.normal(0.0, noise.lateral_std_m))
             dyaw = float(rng.normal(0.0, noise.turn_std_rad))
-        c, s = math.cos(self._yaw), math.sin(self._yaw)
+        c, s = math.cos(self._truth.yaw_rad), math.sin(self._truth.yaw_rad)
         self._move(dist * c - lateral * s, dist * s + lateral * c)
-        self._yaw = _wrap(self._yaw + dyaw)
+        self._turn_to(self._truth.yaw_rad + dyaw)
+
+    def _turn_to(self, yaw_rad: float) -> None:
+        """Set the true heading (wrapped)."""
+        self._truth = replace(self._truth, yaw_rad=_wrap(yaw_rad))
 
     def _move(self, dx: float, dy: float, *, collision: bool = True) -> float:
         """Move the true pose by world ``(dx, dy)`` up to the first blocked point; the fraction.
@@ -324,22 +325,28 @@ class SimRobot:
         step = self._gt.spec.resolution_m / 4.0
         k = max(1, math.ceil(length / step))
         t = np.linspace(0.0, 1.0, k + 1)[1:]
-        pts = np.stack([self._x + t * dx, self._y + t * dy], axis=1)
+        now = self._truth
+        pts = np.stack([now.x + t * dx, now.y + t * dy], axis=1)
         ok = self._gt.traversable_xy(pts)
-        if ok.all():
-            frac = 1.0
-        else:
-            self._collisions += int(collision)
+        hit = not ok.all()
+        if hit:
             first_bad = int(np.argmin(ok))
             frac = float(t[first_bad - 1]) if first_bad > 0 else 0.0
-        self._x += frac * dx
-        self._y += frac * dy
-        self._path += frac * length
+        else:
+            frac = 1.0
+        self._truth = replace(
+            now,
+            x=now.x + frac * dx,
+            y=now.y + frac * dy,
+            path_length_m=now.path_length_m + frac * length,
+            collisions=now.collisions + int(hit and collision),
+        )
         return frac
 
     def _act_modelled(self, action: Action, model: NoiseConfig, rng: np.random.Generator) -> None:
         """One action under the :class:`NoiseConfig` models; updates truth and belief."""
-        x0, y0, yaw0 = self._x, self._y, self._yaw
+        start = self._truth
+        x0, y0, yaw0 = start.x, start.y, start.yaw_rad
         turning = action in ("turn_left", "turn_right")
         if turning:
             angle = self.turn_step_rad if action == "turn_left" else -self.turn_step_rad
@@ -354,11 +361,11 @@ class SimRobot:
             )
         c, s = math.cos(yaw0), math.sin(yaw0)
         self._move(fwd * c - lat * s, fwd * s + lat * c, collision=not turning)
-        self._yaw = _wrap(yaw0 + dyaw)
+        self._turn_to(yaw0 + dyaw)
         # true motion in the robot frame at the start of the action
-        wx, wy = self._x - x0, self._y - y0
+        wx, wy = self._truth.x - x0, self._truth.y - y0
         rx, ry = wx * c + wy * s, -wx * s + wy * c
-        ryaw = _wrap(self._yaw - yaw0)
+        ryaw = _wrap(self._truth.yaw_rad - yaw0)
         if model.odometry is not None:
             rx, ry, ryaw = model.odometry.measure(rx, ry, ryaw, rng)
         bc, bs = math.cos(self._byaw), math.sin(self._byaw)
