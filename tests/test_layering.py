@@ -259,7 +259,11 @@ def _literal_all(tree: ast.Module) -> list[str] | None:
             if isinstance(node, ast.AnnAssign)
             else []
         )
-        if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
+        # ``__all__ = [...]``, or one of several targets (``__getattr__, __dir__, __all__ =
+        # attach_stub(...)`` in the lazy packages, whose names are checked against their stubs
+        # in tests/test_lazy_imports.py)
+        names = [e for t in targets for e in (t.elts if isinstance(t, ast.Tuple) else [t])]
+        if any(isinstance(t, ast.Name) and t.id == "__all__" for t in names):
             value = node.value
             if isinstance(value, ast.List | ast.Tuple) and all(
                 isinstance(e, ast.Constant) and isinstance(e.value, str) for e in value.elts

@@ -34,23 +34,45 @@ def test_every_name_in_all_resolves(package: str) -> None:
 
 
 @pytest.mark.parametrize("package", LAZY)
-def test_table_matches_all_and_the_type_checking_imports(package: str) -> None:
-    # The lazy table, ``__all__`` and the imports mypy sees name the same things.
-    tree = ast.parse(_init(package).read_text(encoding="utf-8"))
-    exports: dict[str, str] = {}
+def test_all_is_the_stub_s_explicit_re_exports(package: str) -> None:
+    # __init__.pyi is the one list of the package's names: type checkers read its imports,
+    # and the package builds __getattr__, __dir__ and __all__ from the same lines.
+    stub = _init(package).with_suffix(".pyi")
+    tree = ast.parse(stub.read_text(encoding="utf-8"))
     typed: dict[str, str] = {}
-    names: list[str] = []
     for node in tree.body:
-        if isinstance(node, ast.AnnAssign) and getattr(node.target, "id", "") == "_EXPORTS":
-            exports = ast.literal_eval(node.value)  # type: ignore[arg-type]
-        elif isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "__all__":
-            names = ast.literal_eval(node.value)
-        elif isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
-            for imp in node.body:
-                assert isinstance(imp, ast.ImportFrom)
-                typed.update({a.name: str(imp.module) for a in imp.names})
-    assert exports == typed
-    assert set(names) - {"__version__"} == set(exports)
+        if isinstance(node, ast.ImportFrom):
+            for a in node.names:
+                assert a.asname == a.name, f"{stub}: import {a.name} as {a.name}"
+                typed[a.name] = str(node.module)
+    mod = importlib.import_module(package)
+    assert set(mod.__all__) - {"__version__"} == set(typed)
+    assert len(mod.__all__) == len(set(mod.__all__))
+    for name, module in typed.items():
+        assert getattr(mod, name) is getattr(importlib.import_module(module), name)
+
+
+def test_stub_errors_name_the_file_and_line(tmp_path: Path) -> None:
+    from strive.core._lazy import stub_exports
+
+    with pytest.raises(ImportError, match="cannot be read"):
+        stub_exports(str(tmp_path / "missing.pyi"))
+    bad = tmp_path / "bad.pyi"
+    bad.write_text("from strive.core.grid import GridSpec\n", encoding="utf-8")
+    with pytest.raises(ImportError, match=r"bad.pyi:1: GridSpec must be imported as itself"):
+        stub_exports(str(bad))
+    bad.write_text("from .grid import GridSpec as GridSpec\n", encoding="utf-8")
+    with pytest.raises(ImportError, match=r"bad.pyi:1: use 'from package.module import X as X'"):
+        stub_exports(str(bad))
+
+
+def test_the_stubs_are_package_data() -> None:
+    # an installed wheel must carry the stubs: the packages read them at import time
+    text = (SRC.parent / "pyproject.toml").read_text(encoding="utf-8")
+    for package in LAZY:
+        stub = _init(package).with_suffix(".pyi").relative_to(SRC / "strive").as_posix()
+        pattern = stub.rsplit("/", 1)[0] + "/*.pyi" if "/" in stub else "*.pyi"
+        assert f'"{pattern}"' in text, pattern
 
 
 def test_star_imports_and_identity() -> None:
