@@ -53,9 +53,9 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from pydantic import Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
-from strive.core._model import FrozenModel
+from strive.core._model import FrozenModel, NonNegFloat, PosFloat, PosInt, UnitFloat
 from strive.core.checks import check_array, check_in_range, check_positive
 from strive.core.errors import InputError
 from strive.core.grid import GridSpec
@@ -156,89 +156,76 @@ class RoomSegmentation:
 class RoomParams(FrozenModel):
     """Parameters of the room segmentation (defaults: DESIGN.md §4 and the authors' code).
 
-    Attributes
-    ----------
-    max_iterations : int
-        Background dilations (3×3 cross), at most.
-    seed_min_area_m2, seed_max_area_m2 : float
-        Seed window: a remaining component of this area becomes a room seed (the authors'
-        20–900 px at 0.05 m).
-    wall_sigma_m : float
-        Gaussian smoothing of the wall-evidence histogram, metres (0 disables).
-    wall_threshold : float
-        Relative threshold: wall cells have smoothed evidence >= ``wall_threshold`` × maximum.
-    wall_min_evidence : float
-        Absolute floor on the *raw* evidence within ``wall_sigma_m``: a cell is wall only if some
-        cell that close has at least this share of wall-slice bins hit (keeps sofas and tables,
-        whose vertical extent is a fraction of the 0.2–1.6 m slice, out of the wall mask, and
-        keeps a map with no walls from thresholding noise).
-    speckle_max_area_m2 : float
-        Occupied blobs up to this area are sensor speckle, not walls (occupancy input).
-    fill_unknown_max_area_m2 : float
-        2.5-D map: unobserved pockets enclosed by the scene up to this area are filled into it.
-        Occupancy input: unknown pockets up to this area whose neighbours are all free (sensor
-        dropouts, unscanned patches under furniture) are *passable* for the seeds and the
-        watershed, so they do not split a room, but they are never labelled.
-    fill_unknown_max_side_m : float
-        Occupancy input: such a pocket must also fit in a square of this side; a longer one may
-        be a wall drawn in grey and stays a barrier.
-    min_room_area_m2 : float
-        Rooms smaller than this after the watershed are merged into the neighbour they share
-        the longest border with (or dropped when they have none).
-    seed_resolution_m : float
-        Seeds and watershed are computed on a grid this coarse when the map is finer (a coarse
-        cell is free when all its cells are; the dilation count is scaled to the same depth in
-        metres), then completed at full resolution; boundaries move by at most one coarse cell.
-        Set it to the map resolution for the exact per-cell iteration.
-    merge_saddle_ratio : float
-        Occupancy maps (:func:`segment_occupancy`): neighbouring segments are merged when the
-        widest passage between them is at least this share of the width of the narrower one
-        (:func:`_merge_dynamics`; 0 disables, the paper's plain method). Measured on the ROSE²
-        robot maps and the ProcTHOR rasterisations (docs/rooms.md): 0.55–0.65 is the plateau,
-        0.6 the default.
-    merge_ratio : float
-        Maps with a wall model (:func:`segment_rooms`, :func:`segment_map_arrays`, the room
-        layer during navigation): neighbouring segments are merged when their shared border is
-        longer than this × the diameter of the largest disc inscribed in the smaller one (an
-        L-shaped room, a hall's arms); 0 disables. There furniture lies inside the scene and
-        cannot split rooms, and on the agent-built maps this merge scores higher than the
-        relative-width one (docs/rooms.md); on occupancy maps, whose walls and furniture look
-        alike, it is not used.
-    furniture_min_width_m : float
-        Occupancy input only (0 disables). Occupied blobs at least this thick in every
-        direction are taken as furniture (walls are thin), and neighbouring segments are merged
-        unless their shared border is a gap in a wall line: walking on from both ends along the
-        border stays on occupied cells for ``door_wall_run_m`` and touches a thin wall. It must
-        exceed the thickness of the map's walls (walls thicker than this count as furniture).
-        Off by default (0): it suits maps whose furniture is solid blobs (rasterised
-        ProcTHOR), but on real robot maps, where clutter is thick and walls are broken, it
-        merges most of a floor (docs/rooms.md).
-    wall_bridge_m : float
-        Longest wall stretch hidden behind furniture that the furniture filter restores.
-    door_wall_run_m : float
-        How far a wall must continue in line beyond both ends of a doorway.
-    viewpoint_radius_m : float
-        A viewpoint outside every room is assigned to the room of the nearest labelled cell
-        within this distance, else to no room.
+    Each field is documented where it is declared; the descriptions are also the fields'
+    ``description`` in :meth:`~pydantic.BaseModel.model_json_schema`.
     """
 
-    max_iterations: int = Field(default=100, ge=1)
-    seed_min_area_m2: float = Field(default=0.05, ge=0.0)
-    seed_max_area_m2: float = Field(default=2.25, gt=0.0)
-    wall_sigma_m: float = Field(default=0.05, ge=0.0)
+    model_config = ConfigDict(use_attribute_docstrings=True)
+
+    max_iterations: PosInt = 100
+    """Background dilations (3×3 cross), at most."""
+    seed_min_area_m2: NonNegFloat = 0.05
+    """Seed window, lower end: a remaining component of at least this area (and at most
+    ``seed_max_area_m2``) becomes a room seed (the authors' 20–900 px at 0.05 m)."""
+    seed_max_area_m2: PosFloat = 2.25
+    """Seed window, upper end (see ``seed_min_area_m2``)."""
+    wall_sigma_m: NonNegFloat = 0.05
+    """Gaussian smoothing of the wall-evidence histogram, metres (0 disables)."""
     wall_threshold: float = Field(default=0.25, gt=0.0, le=1.0)
-    wall_min_evidence: float = Field(default=0.6, ge=0.0, le=1.0)
-    speckle_max_area_m2: float = Field(default=0.01, ge=0.0)
-    fill_unknown_max_area_m2: float = Field(default=0.5, ge=0.0)
-    fill_unknown_max_side_m: float = Field(default=1.0, ge=0.0)
-    min_room_area_m2: float = Field(default=1.0, ge=0.0)
-    merge_ratio: float = Field(default=0.9, ge=0.0)
-    merge_saddle_ratio: float = Field(default=0.6, ge=0.0, le=1.0)
-    seed_resolution_m: float = Field(default=0.1, gt=0.0)
-    furniture_min_width_m: float = Field(default=0.0, ge=0.0)
-    wall_bridge_m: float = Field(default=3.0, gt=0.0)
-    door_wall_run_m: float = Field(default=0.2, gt=0.0)
-    viewpoint_radius_m: float = Field(default=0.5, ge=0.0)
+    """Relative threshold: wall cells have smoothed evidence >= ``wall_threshold`` × maximum."""
+    wall_min_evidence: UnitFloat = 0.6
+    """Absolute floor on the *raw* evidence within ``wall_sigma_m``: a cell is wall only if
+    some cell that close has at least this share of wall-slice bins hit (keeps sofas and
+    tables, whose vertical extent is a fraction of the 0.2–1.6 m slice, out of the wall mask,
+    and keeps a map with no walls from thresholding noise)."""
+    speckle_max_area_m2: NonNegFloat = 0.01
+    """Occupied blobs up to this area are sensor speckle, not walls (occupancy input)."""
+    fill_unknown_max_area_m2: NonNegFloat = 0.5
+    """2.5-D map: unobserved pockets enclosed by the scene up to this area are filled into it.
+    Occupancy input: unknown pockets up to this area whose neighbours are all free (sensor
+    dropouts, unscanned patches under furniture) are *passable* for the seeds and the
+    watershed, so they do not split a room, but they are never labelled."""
+    fill_unknown_max_side_m: NonNegFloat = 1.0
+    """Occupancy input: such a pocket must also fit in a square of this side; a longer one may
+    be a wall drawn in grey and stays a barrier."""
+    min_room_area_m2: NonNegFloat = 1.0
+    """Rooms smaller than this after the watershed are merged into the neighbour they share
+    the longest border with (or dropped when they have none)."""
+    merge_ratio: NonNegFloat = 0.9
+    """Maps with a wall model (:func:`segment_rooms`, :func:`segment_map_arrays`, the room
+    layer during navigation): neighbouring segments are merged when their shared border is
+    longer than this × the diameter of the largest disc inscribed in the smaller one (an
+    L-shaped room, a hall's arms); 0 disables. There furniture lies inside the scene and
+    cannot split rooms, and on the agent-built maps this merge scores higher than the
+    relative-width one (docs/rooms.md); on occupancy maps, whose walls and furniture look
+    alike, it is not used."""
+    merge_saddle_ratio: UnitFloat = 0.6
+    """Occupancy maps (:func:`segment_occupancy`): neighbouring segments are merged when the
+    widest passage between them is at least this share of the width of the narrower one
+    (:func:`_merge_dynamics`; 0 disables, the paper's plain method). Measured on the ROSE²
+    robot maps and the ProcTHOR rasterisations (docs/rooms.md): 0.55–0.65 is the plateau,
+    0.6 the default."""
+    seed_resolution_m: PosFloat = 0.1
+    """Seeds and watershed are computed on a grid this coarse when the map is finer (a coarse
+    cell is free when all its cells are; the dilation count is scaled to the same depth in
+    metres), then completed at full resolution; boundaries move by at most one coarse cell.
+    Set it to the map resolution for the exact per-cell iteration."""
+    furniture_min_width_m: NonNegFloat = 0.0
+    """Occupancy input only (0 disables). Occupied blobs at least this thick in every
+    direction are taken as furniture (walls are thin), and neighbouring segments are merged
+    unless their shared border is a gap in a wall line: walking on from both ends along the
+    border stays on occupied cells for ``door_wall_run_m`` and touches a thin wall. It must
+    exceed the thickness of the map's walls (walls thicker than this count as furniture).
+    Off by default (0): it suits maps whose furniture is solid blobs (rasterised ProcTHOR),
+    but on real robot maps, where clutter is thick and walls are broken, it merges most of a
+    floor (docs/rooms.md)."""
+    wall_bridge_m: PosFloat = 3.0
+    """Longest wall stretch hidden behind furniture that the furniture filter restores."""
+    door_wall_run_m: PosFloat = 0.2
+    """How far a wall must continue in line beyond both ends of a doorway."""
+    viewpoint_radius_m: NonNegFloat = 0.5
+    """A viewpoint outside every room is assigned to the room of the nearest labelled cell
+    within this distance, else to no room."""
 
     @model_validator(mode="after")
     def _window(self) -> RoomParams:
@@ -591,8 +578,6 @@ def _merge_open(
     _, radius = _peaks(labels, space, n, 1.0)
     contacts = _touching_pairs(labels, diagonal=False)
     sets = _UnionFind(n)
-    parent, find = sets.parent, sets.find
-
     while True:
         best, best_score = None, ratio
         for (a, b), c in contacts.items():
@@ -601,17 +586,24 @@ def _merge_open(
                 best, best_score = (a, b), score
         if best is None:
             break
-        a, b = best
-        parent[b] = a
-        radius[a] = max(radius[a], radius[b])
-        merged: dict[tuple[int, int], int] = {}
-        for (x, y), c in contacts.items():
-            x, y = find(x), find(y)
-            if x != y:
-                key = (min(x, y), max(x, y))
-                merged[key] = merged.get(key, 0) + c
-        contacts = merged
+        a, b = best  # roots, a < b: a stays the root
+        radius[sets.union(a, b)] = max(radius[a], radius[b])
+        contacts = _set_contacts(contacts, sets.find)
     return sets.relabel(labels)
+
+
+def _set_contacts(
+    contacts: dict[tuple[int, int], int], find: Callable[[int], int]
+) -> dict[tuple[int, int], int]:
+    """``contacts`` between labels as contacts between their sets (counts summed; pairs
+    within one set dropped), keyed ``(smaller root, larger root)`` in first-seen order."""
+    out: dict[tuple[int, int], int] = {}
+    for (x, y), c in contacts.items():
+        rx, ry = find(x), find(y)
+        if rx != ry:
+            key = (rx, ry) if rx < ry else (ry, rx)
+            out[key] = out.get(key, 0) + c
+    return out
 
 
 def _merge_dynamics(
