@@ -116,3 +116,13 @@ def test_building_checks() -> None:
     a = generate_building(n_rooms=9, rng=np.random.default_rng(1))
     b = generate_building(n_rooms=9, rng=np.random.default_rng(1))
     assert a == b
+
+
+def test_every_type_the_recipes_place_has_a_positive_size() -> None:
+    from strive.sim.procedural import OBJECT_SIZES, _recipes
+
+    recipes, on_top = _recipes()
+    placed = {t for rows in recipes.values() for t, *_ in rows}
+    placed |= set(on_top) | {t for rows in on_top.values() for t, _ in rows}
+    assert placed <= set(OBJECT_SIZES), sorted(placed - set(OBJECT_SIZES))
+    assert all(min(size) > 0 for size in OBJECT_SIZES.values())

@@ -35,7 +35,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -47,44 +47,19 @@ from strive.sim.render import shelf_board_tops, support_height
 
 __all__ = ["BUILDING_KINDS", "OBJECT_SIZES", "BuildingKind", "generate_building", "generate_house"]
 
-#: Typical sizes ``(front depth, width, height)`` in metres by ProcTHOR object type.
+
+@cache
+def _data() -> dict[str, Any]:
+    """The generator's data file, ``sim/data/procedural_recipes.json``, parsed."""
+    text = resources.files("strive.sim").joinpath("data", "procedural_recipes.json").read_text()
+    data: dict[str, Any] = json.loads(text)
+    return data
+
+
+#: Typical sizes ``(front depth, width, height)`` in metres by ProcTHOR object type: the
+#: ``sizes`` of ``sim/data/procedural_recipes.json``, beside the recipes that place them.
 OBJECT_SIZES: dict[str, tuple[float, float, float]] = {
-    "Bed": (2.1, 1.4, 0.75),
-    "Sofa": (0.93, 2.1, 0.9),
-    "ArmChair": (0.85, 0.9, 0.88),
-    "Chair": (0.54, 0.48, 0.88),
-    "Stool": (0.35, 0.4, 0.67),
-    "DiningTable": (0.96, 1.47, 0.76),
-    "CoffeeTable": (0.66, 1.13, 0.44),
-    "SideTable": (0.42, 0.5, 0.62),
-    "Desk": (0.62, 1.3, 0.76),
-    "Dresser": (0.51, 1.2, 0.97),
-    "TVStand": (0.5, 1.3, 0.55),
-    "Television": (0.12, 1.14, 0.68),
-    "HousePlant": (0.39, 0.36, 0.75),
-    "Toilet": (0.7, 0.45, 0.8),
-    "Fridge": (0.72, 0.8, 1.84),
-    "CounterTop": (0.65, 1.8, 0.92),
-    "Sink": (0.42, 0.55, 0.15),
-    "ShelvingUnit": (0.36, 0.91, 1.6),
-    "Painting": (0.04, 0.81, 0.61),
-    "Laptop": (0.3, 0.38, 0.25),
-    "Book": (0.24, 0.18, 0.04),
-    "Vase": (0.17, 0.17, 0.22),
-    "AlarmClock": (0.09, 0.19, 0.15),
-    "Bowl": (0.2, 0.2, 0.09),
-    "Apple": (0.1, 0.1, 0.1),
-    "Mug": (0.09, 0.13, 0.1),
-    "Microwave": (0.38, 0.55, 0.33),
-    "Toaster": (0.3, 0.2, 0.2),
-    "CoffeeMachine": (0.3, 0.25, 0.38),
-    "GarbageCan": (0.35, 0.35, 0.56),
-    "FloorLamp": (0.45, 0.45, 1.7),
-    "Pillow": (0.35, 0.45, 0.14),
-    "Ottoman": (0.5, 1.1, 0.45),
-    "TowelHolder": (0.1, 0.6, 0.1),
-    "SoapBottle": (0.08, 0.08, 0.2),
-    "RemoteControl": (0.18, 0.05, 0.02),
+    str(t): (float(d), float(w), float(h)) for t, (d, w, h) in _data()["sizes"].items()
 }
 
 _DOOR_W, _DOOR_H = 0.9, 2.1
@@ -397,9 +372,7 @@ def _recipes() -> tuple[
     Recipes: room type -> (object type, placement, probability, max count), placement one of
     wall | free | hang | corner; on top: support type -> (object type, probability).
     """
-    raw = json.loads(
-        resources.files("strive.sim").joinpath("data", "procedural_recipes.json").read_text()
-    )
+    raw = _data()
     recipes = {
         room: [(str(t), str(how), float(p), int(n)) for t, how, p, n in rows]
         for room, rows in raw["recipes"].items()
