@@ -16,6 +16,12 @@ def _strive(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str
     )
 
 
+def _one_episode_eval(out: Path, *options: str) -> subprocess.CompletedProcess[str]:
+    """``strive eval --episodes 1 OPTIONS... --out OUT`` (options as space-separated words)."""
+    words = [w for o in options for w in o.split()]
+    return _strive("eval", "--episodes", "1", *words, "--out", str(out))
+
+
 def test_demo_on_a_procedural_house_writes_the_three_files(tmp_path: Path) -> None:
     out = tmp_path / "demo"
     r = _strive("demo", "--seed", "1", "--max-steps", "200", "--out", str(out))
@@ -73,22 +79,10 @@ def test_eval_bad_houses_exit_2_and_write_nothing(tmp_path: Path) -> None:
 
 def test_eval_small_run_prints_a_table_and_writes_the_summary(tmp_path: Path) -> None:
     out = tmp_path / "eval"
-    r = _strive(
-        "eval",
-        "--episodes",
-        "1",
-        "--policy",
-        "frontier",
-        "--policy",
-        "strive",
-        "--detector",
-        "perfect",
-        "--max-steps",
-        "60",
-        "--procedural-houses",
-        "2",
-        "--out",
-        str(out),
+    r = _one_episode_eval(
+        out,
+        "--policy frontier --policy strive --detector perfect --max-steps 60",
+        "--procedural-houses 2",
     )
     assert r.returncode == 0, r.stderr
     summary = json.loads((out / "summary.json").read_text())
@@ -118,20 +112,8 @@ def test_room_range_reads_min_max_and_a_single_count() -> None:
 
 def test_eval_large_procedural_buildings_are_drawn_in_the_range(tmp_path: Path) -> None:
     out = tmp_path / "eval"
-    r = _strive(
-        "eval",
-        "--episodes",
-        "1",
-        "--policy",
-        "frontier",
-        "--max-steps",
-        "5",
-        "--procedural-houses",
-        "1",
-        "--procedural-rooms",
-        "14-14",
-        "--out",
-        str(out),
+    r = _one_episode_eval(
+        out, "--policy frontier --max-steps 5", "--procedural-houses 1 --procedural-rooms 14-14"
     )
     assert r.returncode == 0, r.stderr
     settings = json.loads((out / "settings.json").read_text())

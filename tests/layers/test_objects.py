@@ -818,23 +818,16 @@ def test_labels_are_canonical_when_they_enter_the_layer() -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    seed=st.integers(0, 10_000),
-    n_set=st.integers(1, 60),
-    n_pts=st.integers(1, 80),
-    radius=st.floats(0.01, 0.6),
-    offset=st.floats(-1.5, 1.5),
-)
-def test_box_pruned_distances_equal_the_plain_kd_tree_query(
-    seed: int, n_set: int, n_pts: int, radius: float, offset: float
-) -> None:
+@given(seed=st.integers(0, 10_000), radius=st.floats(0.01, 0.6))
+def test_box_pruned_distances_equal_the_plain_kd_tree_query(seed: int, radius: float) -> None:
     from scipy.spatial import cKDTree
 
     from strive.layers.objects import _near_distances
 
     rng = np.random.default_rng(seed)
-    other = rng.uniform(0.0, 1.0, (n_set, 3))
-    pts = rng.uniform(0.0, 1.0, (n_pts, 3)) + np.array([offset, 0.0, 0.0])
+    other = rng.uniform(0.0, 1.0, (int(rng.integers(1, 61)), 3))
+    pts = rng.uniform(0.0, 1.0, (int(rng.integers(1, 81)), 3))
+    pts[:, 0] += rng.uniform(-1.5, 1.5)  # from overlapping the set to far beside it
     # points exactly on the grown box face are included in the query
     pts[0] = other.max(axis=0) + np.array([radius, 0.0, 0.0])
     plain, _ = cKDTree(other).query(pts, k=1, distance_upper_bound=radius)
