@@ -155,8 +155,8 @@ class Pose3D(FrozenModel):
         cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
         yaw = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
         pitch = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-        rot = yaw @ pitch @ OPTICAL2BODY
-        return cls.from_rotation_translation(rot, (x, y, height_m))
+        rot = yaw @ pitch @ OPTICAL2BODY  # a product of rotations: no orthonormality check
+        return cls(position=(float(x), float(y), float(height_m)), quaternion=_matrix_to_quat(rot))
 
     # views --------------------------------------------------------------------------------
     @property
