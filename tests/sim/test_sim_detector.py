@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_helpers import box_house, obj
 
 from strive.core.errors import FileFormatError, InputError, InputTypeError
@@ -210,3 +212,38 @@ def test_detector_model_file_errors_name_the_field(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match=r"model.json: confusion.rate"):
         load_detector_model(str(bad))
     assert load_detector_model().lookalikes("plant") == ("floor lamp", "statue", "vase")
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 10_000), h=st.integers(1, 24), w=st.integers(1, 24))
+def test_instance_boxes_equal_bincount_and_find_objects(seed: int, h: int, w: int) -> None:
+    from scipy import ndimage
+
+    from strive.sim.detector import _instance_boxes
+
+    rng = np.random.default_rng(seed)
+    # blocky ids with background (0) and invalid (-1) pixels, as a render has
+    ids = rng.integers(-1, int(rng.integers(1, 8)), (h, w)).astype(np.int32)
+    ids = np.repeat(np.repeat(ids, 2, axis=0), 3, axis=1)[:h, :w].copy()
+    counts, boxes = _instance_boxes(ids)
+    plain = np.bincount(ids.ravel().clip(min=0))
+    plain[0] = 0
+    np.testing.assert_array_equal(counts, np.pad(plain, (0, counts.size - plain.size)))
+    for k, sl in enumerate(ndimage.find_objects(ids.clip(min=0)), start=1):
+        if sl is not None:
+            assert tuple(boxes[k]) == (sl[0].start, sl[0].stop, sl[1].start, sl[1].stop)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    values=st.lists(
+        st.floats(0.0, 50.0, width=32, exclude_min=True) | st.just(math.inf),
+        min_size=1,
+        max_size=40,
+    )
+)
+def test_median_equals_numpy_median(values: list[float]) -> None:
+    from strive.sim.detector import _median
+
+    a = np.array(values, dtype=np.float32)
+    assert _median(a) == float(np.median(a))

@@ -282,6 +282,74 @@ def load_detector_model(path: str | None = None) -> DetectorModel:
     return _parse_model(data, str(path))
 
 
+def _instance_boxes(
+    ids: NDArray[np.int32],
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Pixel count and bounding box of every positive id of an instance render.
+
+    The render is read as runs of equal ids along its rows (one pass over the pixels), and
+    counts and boxes are reduced over the runs; ids of 0 and below are background.
+
+    Parameters
+    ----------
+    ids : ndarray of int32, shape (H, W)
+        Instance id per pixel.
+
+    Returns
+    -------
+    counts : ndarray of int64, shape (K + 1,)
+        Pixels per id ``0 .. K`` (``K`` the largest id; ``counts[0]`` is 0).
+    boxes : ndarray of int64, shape (K + 1, 4)
+        ``(row_start, row_stop, col_start, col_stop)`` per id, the slices
+        :func:`scipy.ndimage.find_objects` gives; rows of absent ids are meaningless.
+
+    Examples
+    --------
+    >>> ids = np.array([[0, 2, 2], [-1, 2, 0], [1, 0, 0]], dtype=np.int32)
+    >>> counts, boxes = _instance_boxes(ids)
+    >>> counts.tolist(), boxes[2].tolist(), boxes[1].tolist()
+    ([0, 1, 3], [0, 2, 1, 3], [2, 3, 0, 1])
+    """
+    h, w = ids.shape
+    flat = ids.ravel()
+    start = np.empty((h, w), dtype=bool)
+    start[:, 0] = True
+    np.not_equal(ids[:, 1:], ids[:, :-1], out=start[:, 1:])
+    s = np.flatnonzero(start)
+    e = np.empty_like(s)
+    e[:-1] = s[1:]
+    e[-1] = h * w
+    val = flat[s].astype(np.int64)
+    pos = val > 0
+    s, e, val = s[pos], e[pos], val[pos]
+    n = int(val.max()) + 1 if val.size else 1
+    counts = np.zeros(n, dtype=np.int64)
+    np.add.at(counts, val, e - s)
+    row = s // w
+    boxes = np.empty((n, 4), dtype=np.int64)
+    boxes[:, 0] = boxes[:, 2] = h * w
+    boxes[:, 1] = boxes[:, 3] = -1
+    np.minimum.at(boxes[:, 0], val, row)
+    np.maximum.at(boxes[:, 1], val, row + 1)
+    np.minimum.at(boxes[:, 2], val, s - row * w)
+    np.maximum.at(boxes[:, 3], val, e - row * w)
+    return counts, boxes
+
+
+def _median(values: NDArray[np.float32]) -> float:
+    """``float(np.median(values))`` of a non-empty array without NaN, from one partition.
+
+    :func:`numpy.median` partitions at the middle (and at the end, to look for NaN) and averages
+    the middle one or two elements in the array's dtype; this does the same arithmetic.
+    """
+    n = values.shape[0]
+    half = n // 2
+    if n % 2:
+        return float(np.partition(values, half)[half])
+    part = np.partition(values, (half - 1, half))
+    return float((part[half - 1] + part[half]) / 2)
+
+
 class SimDetector:
     """Detections from the instance render of a :class:`~strive.sim.robot.SimObservation`.
 
@@ -348,8 +416,6 @@ class SimDetector:
         -------
         list of Detection
         """
-        from scipy import ndimage
-
         ids = getattr(observation, "instance_ids", None)
         if not isinstance(observation, Observation) or not isinstance(ids, np.ndarray):
             raise InputTypeError(
@@ -360,19 +426,22 @@ class SimDetector:
             raise InputTypeError("vocabulary must be a sequence of labels, not one string")
         wanted = set(vocabulary)
         h, w = ids.shape
-        counts = np.bincount(ids.ravel().clip(min=0))
-        slices = ndimage.find_objects(ids.clip(min=0))
+        counts, boxes = _instance_boxes(ids)
+        # instances large enough, in increasing id order (the realistic profile's draw order)
+        shown = [
+            (k, (slice(int(b[0]), int(b[1])), slice(int(b[2]), int(b[3]))))
+            for k in np.flatnonzero(counts >= self.min_pixels).tolist()
+            if k in self._labels
+            for b in (boxes[k],)
+        ]
         out: list[Detection] = []
         if self.profile == "realistic":
             assert self.rng is not None
             assert self.model is not None
-            return self._realistic(observation, ids, counts, slices, wanted)
-        for k in np.flatnonzero(counts >= self.min_pixels):
-            if k == 0 or k not in self._labels or slices[k - 1] is None:
-                continue
-            sl = slices[k - 1]
+            return self._realistic(observation, ids, counts, shown, wanted)
+        for k, sl in shown:
             sub = ids[sl] == k
-            label = self._labels[int(k)]
+            label = self._labels[k]
             if wanted and label not in wanted:
                 continue
             mask = np.zeros((h, w), dtype=bool)
@@ -385,8 +454,8 @@ class SimDetector:
         self,
         observation: Observation,
         ids: NDArray[np.int32],
-        counts: NDArray[np.intp],
-        slices: Sequence[tuple[slice, ...] | None],
+        counts: NDArray[np.int64],
+        shown: Sequence[tuple[int, tuple[slice, slice]]],
         wanted: set[str],
     ) -> list[Detection]:
         from strive.core.labels import canonical_label
@@ -402,19 +471,15 @@ class SimDetector:
             self._wanted_key, self._wanted_c = key, {canonical_label(v) for v in wanted}
         wanted_c = self._wanted_c
         det = model.detection
-        reports: list[tuple[NDArray[np.bool_], str, float]] = []
-        visible: list[int] = []
-        for k in np.flatnonzero(counts >= self.min_pixels):
-            sl = slices[int(k) - 1] if k > 0 and k - 1 < len(slices) else None
-            if k == 0 or k not in self._labels or sl is None:
-                continue
-            kk = int(k)
-            visible.append(kk)
+        reports: list[tuple[NDArray[np.bool_], int, str, float]] = []
+        visible = [k for k, _ in shown]
+        boxes = dict(shown)
+        for kk, sl in shown:
             sub = ids[sl] == kk
             d_sub = depth[sl][sub]
             valid = d_sub[d_sub > 0]
-            dist = float(np.median(valid)) if valid.size else det.distance_half_m + 2.0
-            area = float(counts[k])
+            dist = _median(valid) if valid.size else det.distance_half_m + 2.0
+            area = float(counts[kk])
             sx, sy, sz = self._sizes[kk]
             expected = (fx / max(dist, 0.3)) ** 2 * max(sx, sy) * sz
             vis = min(1.0, area / max(expected, 1.0))
@@ -431,27 +496,27 @@ class SimDetector:
                 label = others[int(rng.integers(len(others)))]
                 true_det = False
             conf = self._confidence(true_det, quality)
-            reports.append((self._bleed(ids, kk, sl, rng), label, conf))
+            reports.append((*self._bleed(ids, kk, sl, rng), label, conf))
         fp = model.false_positives
         if visible and rng.random() < fp.furniture_rate:
             kk = visible[int(rng.integers(len(visible)))]
             others = model.lookalikes(self._labels[kk])
-            sl = slices[kk - 1]
-            if others and sl is not None:
+            if others:
                 label = others[int(rng.integers(len(others)))]
-                reports.append((self._bleed(ids, kk, sl, rng), label, self._confidence(False, 0)))
+                bled = self._bleed(ids, kk, boxes[kk], rng)
+                reports.append((*bled, label, self._confidence(False, 0)))
         if rng.random() < fp.background_rate:
             box = self._background_box(ids, depth, rng)
             if box is not None:
                 names = sorted(fp.background_labels)
                 p = np.array([fp.background_labels[n] for n in names], dtype=np.float64)
                 label = names[int(rng.choice(len(names), p=p / p.sum()))]
-                reports.append((box, label, self._confidence(False, 0)))
+                reports.append((*box, label, self._confidence(False, 0)))
         out: list[Detection] = []
-        for mask, label, conf in reports:
+        for mask, n_px, label, conf in reports:
             if wanted_c and canonical_label(label) not in wanted_c:
                 continue
-            if int(mask.sum()) < self.min_pixels:
+            if n_px < self.min_pixels:
                 continue
             out.append(Detection(mask=mask, label=self._phrase(label), confidence=conf))
         out.sort(key=lambda d: -d.confidence)
@@ -466,7 +531,7 @@ class SimDetector:
         c = float(rng.beta(a, b))
         if true_det:
             c = (1.0 - cm.quality_weight) * c + cm.quality_weight * quality
-        return float(np.clip(c, 0.05, 0.99))
+        return min(0.99, max(0.05, c))  # np.clip's result for a number, without its overhead
 
     def _phrase(self, label: str) -> str:
         """An open-vocabulary string for ``label`` (synonym, plural, case)."""
@@ -494,8 +559,9 @@ class SimDetector:
 
     def _background_box(
         self, ids: NDArray[np.int32], depth: NDArray[np.float32], rng: np.random.Generator
-    ) -> NDArray[np.bool_] | None:
-        """A random box of background (wall or floor) pixels with depth, or None."""
+    ) -> tuple[NDArray[np.bool_], int] | None:
+        """A random box of background (wall or floor) pixels with depth and its pixel count, or
+        None."""
         fp = self.model.false_positives if self.model is not None else None
         assert fp is not None
         h, w = ids.shape
@@ -508,13 +574,13 @@ class SimDetector:
         if win.mean() < 0.5:
             return None
         mask[r0 : r0 + bh, c0 : c0 + bw] = win
-        return mask
+        return mask, int(np.count_nonzero(win))
 
     def _bleed(
         self, ids: NDArray[np.int32], k: int, sl: tuple[slice, ...], rng: np.random.Generator
-    ) -> NDArray[np.bool_]:
+    ) -> tuple[NDArray[np.bool_], int]:
         """The mask of instance ``k``, grown or shrunk by a few pixels, maybe with a blob of
-        background attached at a random boundary pixel."""
+        background attached at a random boundary pixel, and its pixel count."""
         import cv2
 
         mm = self.model.mask if self.model is not None else None
@@ -537,4 +603,4 @@ class SimDetector:
                 cv2.circle(sub, (int(cc[i]), int(rr[i])), radius, 1, thickness=-1)
         mask = np.zeros((h, w), dtype=bool)
         mask[r0:r1, c0:c1] = sub.astype(bool)
-        return mask
+        return mask, int(np.count_nonzero(sub))
