@@ -30,6 +30,7 @@ from strive.layers.objects import (
     ObjectConfig,
     ObjectLayer,
     ObjectUpdate,
+    _Track,
     instance_points,
     object_viewpoint_edges,
     voxel_downsample,
@@ -835,3 +836,87 @@ def test_box_pruned_distances_equal_the_plain_kd_tree_query(seed: int, radius: f
         pts, other.min(axis=0), other.max(axis=0), radius, lambda: cKDTree(other)
     )
     np.testing.assert_array_equal(pruned, plain)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    radius=st.floats(0.01, 0.6),
+    at_least=st.floats(0.0, 1.0),
+)
+def test_distances_are_skipped_only_when_the_share_cannot_reach_at_least(
+    seed: int, radius: float, at_least: float
+) -> None:
+    from scipy.spatial import cKDTree
+
+    from strive.layers.objects import _near_distances
+
+    rng = np.random.default_rng(seed)
+    other = rng.uniform(0.0, 1.0, (int(rng.integers(1, 61)), 3))
+    pts = rng.uniform(0.0, 1.0, (int(rng.integers(1, 81)), 3))
+    pts[:, 0] += rng.uniform(-1.5, 1.5)
+    plain, _ = cKDTree(other).query(pts, k=1, distance_upper_bound=radius)
+    share = np.count_nonzero(np.isfinite(plain)) / pts.shape[0]
+    got = _near_distances(
+        pts,
+        other.min(axis=0),
+        other.max(axis=0),
+        radius,
+        lambda: cKDTree(other),
+        at_least=at_least,
+    )
+    if got is None:
+        assert share < at_least
+    else:
+        np.testing.assert_array_equal(got, plain)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 300))
+def test_bounds_and_all3_equal_the_numpy_reductions(seed: int, n: int) -> None:
+    from strive.layers.objects import _all3, _bounds
+
+    rng = np.random.default_rng(seed)
+    p = rng.normal(0.0, 3.0, (n, 3))
+    lo, hi = _bounds(p)
+    np.testing.assert_array_equal(lo, p.min(axis=0))
+    np.testing.assert_array_equal(hi, p.max(axis=0))
+    b = p > rng.normal(0.0, 1.0, 3)
+    np.testing.assert_array_equal(_all3(b), b.all(axis=1))
+
+
+class _UncachedLayer(ObjectLayer):
+    """The reference: node overlaps recomputed every time they are asked."""
+
+    def _node_overlaps(self, a: _Track, b: _Track) -> bool:
+        return self._reaches(a.points, self._lo[b.id], self._hi[b.id], b.kdtree)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_cached_node_overlaps_give_the_same_layer_as_recomputing(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    # a cluster of touching and nearby boxes, seen from several poses with mixed labels
+    boxes: list[Box] = []
+    for _ in range(int(rng.integers(2, 5))):
+        c = (float(rng.uniform(2.0, 3.0)), float(rng.uniform(-0.6, 0.6)), 0.0)
+        sx, sy, sz = (float(v) for v in rng.uniform(0.2, 0.7, 3))
+        boxes.append(((c[0], c[1], sz / 2.0), (sx, sy, sz)))
+    labels = ["box", "chair", "table"]
+    fast, plain = ObjectLayer(), _UncachedLayer()
+    for step in range(8):
+        x, y = float(rng.uniform(0.0, 1.0)), float(rng.uniform(-1.0, 1.0))
+        obs, ids = _render(boxes, x, y, float(rng.uniform(-0.4, 0.4)), step=step)
+        dets = [
+            Detection(
+                mask=ids == k,
+                label=labels[int(rng.integers(3))],
+                confidence=float(rng.uniform(0.3, 1)),
+            )
+            for k in range(len(boxes))
+            if np.count_nonzero(ids == k) >= 20
+        ]
+        assert fast.integrate(obs, dets) == plain.integrate(obs, dets)
+    assert fast.nodes == plain.nodes
+    for n in fast.nodes:
+        np.testing.assert_array_equal(fast.points(n.id), plain.points(n.id))

@@ -261,17 +261,24 @@ def _near_distances(
     hi: NDArray[np.float64],
     radius: float,
     tree: Callable[[], cKDTree],
-) -> NDArray[np.float64]:
+    *,
+    at_least: float = 0.0,
+) -> NDArray[np.float64] | None:
     """Distance from each of ``pts`` to its nearest point of a set with bounding box
     ``lo..hi``, or inf beyond ``radius``.
 
     Only the points inside the box grown by ``radius`` are queried (the others are farther than
     ``radius`` from every point of the set), so the answer is the KD-tree query's, exactly;
     ``tree`` builds or returns the set's tree and is called only when a point needs it.
+
+    When the share of ``pts`` inside the grown box is below ``at_least``, the share of points
+    within ``radius`` is below it too, and ``None`` is returned without querying.
     """
     pad = radius * (1.0 + 1e-9) + 1e-12  # a point on the grown box is still queried
-    near = np.all((pts >= lo - pad) & (pts <= hi + pad), axis=1)
+    near = _all3((pts >= lo - pad) & (pts <= hi + pad))
     n_near = int(np.count_nonzero(near))
+    if n_near / pts.shape[0] < at_least:
+        return None
     if n_near == pts.shape[0]:
         d, _ = tree().query(pts, k=1, distance_upper_bound=radius)
         return np.asarray(d, dtype=np.float64)
@@ -280,6 +287,21 @@ def _near_distances(
         d, _ = tree().query(pts[near], k=1, distance_upper_bound=radius)
         dist[near] = d
     return dist
+
+
+def _bounds(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``p.min(axis=0), p.max(axis=0)`` of points ``(N, 3)``, ``N >= 1``: the same values,
+    reduced over a transposed copy (NumPy reduces an ``(N, 3)`` array over its first axis about
+    ten times slower than each contiguous row of its transpose)."""
+    c = np.ascontiguousarray(p.T)
+    return c.min(axis=1), c.max(axis=1)
+
+
+def _all3(b: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``b.all(axis=1)`` of an ``(N, 3)`` boolean array, column by column (several times
+    faster than NumPy's reduction over a length-3 axis)."""
+    out: NDArray[np.bool_] = b[:, 0] & b[:, 1] & b[:, 2]
+    return out
 
 
 def _voxel_keys(p: NDArray[np.float64], voxel: float) -> NDArray[np.int64]:
@@ -589,6 +611,8 @@ class _Track:
     rejected: bool = False
     tree: cKDTree | None = None
     node: ObjectNode | None = None
+    version: int = 0
+    """Changes whenever ``points`` change (cached overlaps compare it)."""
 
     def kdtree(self) -> cKDTree:
         if self.tree is None:
@@ -611,8 +635,7 @@ class _Track:
             if trim > 0.0 and self.points.shape[0] >= 20:
                 lo, hi = np.quantile(self.points, [trim, 1.0 - trim], axis=0)
             else:
-                lo = self.points.min(axis=0)
-                hi = self.points.max(axis=0)
+                lo, hi = _bounds(self.points)
             label = self.label()
             conf = self.conf_sum[label] / self.conf_n[label]
             self.node = ObjectNode(
@@ -666,6 +689,8 @@ class ObjectLayer:
         cap = 64
         self._lo = np.full((cap, 3), np.inf)
         self._hi = np.full((cap, 3), -np.inf)
+        self._stamp = 0
+        self._pair_overlaps: dict[tuple[int, int], tuple[int, int, bool]] = {}
         self._last: ObjectUpdate = ObjectUpdate()
 
     # -- read access ----------------------------------------------------------------------
@@ -842,6 +867,7 @@ class ObjectLayer:
         return t
 
     def _store_box(self, t: _Track) -> None:
+        """Record ``t``'s box and a new :attr:`_Track.version`; called whenever its points change."""
         if t.id >= self._lo.shape[0]:
             cap = max(2 * self._lo.shape[0], t.id + 1)
             lo = np.full((cap, 3), np.inf)
@@ -849,8 +875,9 @@ class ObjectLayer:
             lo[: self._lo.shape[0]] = self._lo
             hi[: self._hi.shape[0]] = self._hi
             self._lo, self._hi = lo, hi
-        self._lo[t.id] = t.points.min(axis=0)
-        self._hi[t.id] = t.points.max(axis=0)
+        self._lo[t.id], self._hi[t.id] = _bounds(t.points)
+        self._stamp += 1
+        t.version = self._stamp
 
     def _near_boxes(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.int64]:
         r = self.config.merge_radius_m
@@ -858,45 +885,73 @@ class ObjectLayer:
         m = (self._lo[:n] <= hi + r) & (self._hi[:n] >= lo - r)
         return np.flatnonzero(m[:, 0] & m[:, 1] & m[:, 2])
 
-    def _overlap(self, pts: NDArray[np.float64], t: _Track) -> tuple[float, NDArray[np.float64]]:
-        """Share of ``pts`` within ``merge_radius_m`` of ``t``, and each point's distance (inf beyond)."""
+    def _overlap(
+        self, pts: NDArray[np.float64], t: _Track, *, at_least: float
+    ) -> tuple[float, NDArray[np.float64]] | None:
+        """Share of ``pts`` within ``merge_radius_m`` of ``t``, and each point's distance (inf
+        beyond); ``None`` when too few of ``pts`` are near ``t``'s box for the share to reach
+        ``at_least``."""
         r = self.config.merge_radius_m
-        dist = _near_distances(pts, self._lo[t.id], self._hi[t.id], r, t.kdtree)
+        dist = _near_distances(pts, self._lo[t.id], self._hi[t.id], r, t.kdtree, at_least=at_least)
+        if dist is None:
+            return None
         return float(np.count_nonzero(np.isfinite(dist)) / pts.shape[0]), dist
 
-    def _share_near(
+    def _reaches(
         self,
         pts: NDArray[np.float64],
-        other: NDArray[np.float64],
-        other_lo: NDArray[np.float64],
-        other_hi: NDArray[np.float64],
-    ) -> float:
-        """Share of ``pts`` within ``merge_radius_m`` of ``other`` (box ``other_lo..other_hi``)."""
-        from scipy.spatial import cKDTree
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        tree: Callable[[], cKDTree],
+    ) -> bool:
+        """Whether a ``merge_overlap`` share of ``pts`` lies within ``merge_radius_m`` of a set
+        with box ``lo..hi`` whose KD-tree ``tree`` returns."""
+        thr = self.config.merge_overlap
+        d = _near_distances(pts, lo, hi, self.config.merge_radius_m, tree, at_least=thr)
+        return d is not None and np.count_nonzero(np.isfinite(d)) / pts.shape[0] >= thr
 
-        r = self.config.merge_radius_m
-        d = _near_distances(pts, other_lo, other_hi, r, lambda: cKDTree(other))
-        return float(np.count_nonzero(np.isfinite(d)) / pts.shape[0])
+    def _node_overlaps(self, a: _Track, b: _Track) -> bool:
+        """Whether a ``merge_overlap`` share of ``a``'s points lies near ``b``'s.
+
+        The answer depends on the two point sets only, so it is kept per ordered pair with
+        both nodes' :attr:`_Track.version` and reused until either node's points change.
+        """
+        key = (a.id, b.id)
+        hit = self._pair_overlaps.get(key)
+        if hit is not None and hit[0] == a.version and hit[1] == b.version:
+            return hit[2]
+        out = self._reaches(a.points, self._lo[b.id], self._hi[b.id], b.kdtree)
+        self._pair_overlaps[key] = (a.version, b.version, out)
+        return out
 
     def _best_match(
         self, pts: NDArray[np.float64], label: str
     ) -> tuple[int | None, NDArray[np.float64] | None]:
         cfg = self.config
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = _bounds(pts)
         cands = self._near_boxes(lo, hi)
         best, best_share, best_d = None, cfg.merge_overlap, None
+        own: list[cKDTree] = []  # the instance's KD-tree, built once when the guard needs it
+
+        def own_tree() -> cKDTree:
+            if not own:
+                from scipy.spatial import cKDTree
+
+                own.append(cKDTree(pts))
+            return own[0]
+
         for c in cands:
             t = self._tracks[int(c)]
-            share, d = self._overlap(pts, t)
-            if share < best_share:
+            hit = self._overlap(pts, t, at_least=best_share)
+            if hit is None or hit[0] < best_share:
                 continue
             if (
                 cfg.label_guard
                 and t.label() != label
-                and self._share_near(t.points, pts, lo, hi) < cfg.merge_overlap
+                and not self._reaches(t.points, lo, hi, own_tree)
             ):
                 continue  # e.g. a mug on a table: only the mug overlaps the table
-            best, best_share, best_d = int(c), share, d
+            best, (best_share, best_d) = int(c), hit
         return best, best_d
 
     def _add_novel_points(
@@ -1008,9 +1063,8 @@ class ObjectLayer:
         if share > 1.0:
             return False
         r = self.config.merge_radius_m
-        inside = np.all(
-            (small.points >= self._lo[large.id] - r) & (small.points <= self._hi[large.id] + r),
-            axis=1,
+        inside = _all3(
+            (small.points >= self._lo[large.id] - r) & (small.points <= self._hi[large.id] + r)
         )
         return bool(np.count_nonzero(inside) >= share * small.points.shape[0])
 
@@ -1029,15 +1083,10 @@ class ObjectLayer:
                     continue
                 b = self._tracks[b_id]
                 small, large = (a, b) if a.points.shape[0] <= b.points.shape[0] else (b, a)
-                thr = self.config.merge_overlap
                 same = small.label() == large.label()
                 if (
-                    self._overlap(small.points, large)[0] >= thr
-                    and (
-                        not self.config.label_guard
-                        or same
-                        or self._overlap(large.points, small)[0] >= thr
-                    )
+                    self._node_overlaps(small, large)
+                    and (not self.config.label_guard or same or self._node_overlaps(large, small))
                 ) or (same and self._contained(small, large)):
                     keep, gone = (a, b) if a_id < b_id else (b, a)
                     self._absorb(keep, gone)
