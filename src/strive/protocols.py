@@ -87,10 +87,11 @@ class Detection:
         if not math.isfinite(float(conf)) or not 0.0 <= float(conf) <= 1.0:
             raise InputError(f"confidence must be a finite number in [0, 1]; got {conf!r}")
         object.__setattr__(self, "confidence", float(conf))
-        rows = np.flatnonzero(mask.any(axis=1))
-        if rows.size == 0:
-            raise InputError(f"mask must contain at least one pixel; label {self.label!r} has none")
+        empty = f"mask must contain at least one pixel; label {self.label!r} has none"
         if self.box_xyxy is None:
+            rows = np.flatnonzero(mask.any(axis=1))
+            if rows.size == 0:
+                raise InputError(empty)
             cols = np.flatnonzero(mask.any(axis=0))
             box = (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
             object.__setattr__(self, "box_xyxy", box)
@@ -100,6 +101,9 @@ class Detection:
                 raise InputError(
                     f"box_xyxy must be (u_min, v_min, u_max, v_max); got {self.box_xyxy}"
                 )
+            # a pixel inside the box is enough; only a mask empty there is scanned whole
+            if not (mask[max(b[1], 0) : b[3], max(b[0], 0) : b[2]].any() or mask.any()):
+                raise InputError(empty)
             object.__setattr__(self, "box_xyxy", b)
 
     @property

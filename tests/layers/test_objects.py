@@ -436,6 +436,16 @@ def test_detection_itself_rejects_empty_masks_and_nan_confidence() -> None:
         Detection(mask=np.zeros((4, 4), dtype=bool), label="x", confidence=0.5)
     with pytest.raises(InputError, match="confidence must be a finite number"):
         Detection(mask=np.ones((4, 4), dtype=bool), label="x", confidence=float("nan"))
+    # with a box: empty is empty, a pixel outside the box still counts, the box is kept
+    with pytest.raises(InputError, match="mask must contain at least one pixel"):
+        Detection(
+            mask=np.zeros((4, 4), dtype=bool), label="x", confidence=0.5, box_xyxy=(0, 0, 2, 2)
+        )
+    mask = np.zeros((4, 4), dtype=bool)
+    mask[3, 3] = True
+    d = Detection(mask=mask, label="x", confidence=0.5, box_xyxy=(0, 0, 2, 2))
+    assert d.box_xyxy == (0, 0, 2, 2)
+    assert Detection(mask=mask, label="x", confidence=0.5).box_xyxy == (3, 3, 4, 4)
 
 
 def test_masks_of_the_wrong_shape_name_the_detection() -> None:

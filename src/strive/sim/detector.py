@@ -187,6 +187,16 @@ _THOR_TYPES = [
 SIM_VOCABULARY: tuple[str, ...] = tuple(sorted({label_for_type(t) for t in _THOR_TYPES}))
 
 
+def _tight_box(sub: NDArray[Any], r0: int, c0: int) -> tuple[int, int, int, int] | None:
+    """``(u_min, v_min, u_max, v_max)`` of the pixels of ``sub`` placed at row ``r0``, column
+    ``c0`` of the frame (None without pixels): the box :class:`Detection` would compute."""
+    rows = np.flatnonzero(sub.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(sub.any(axis=0))
+    return (c0 + int(cols[0]), r0 + int(rows[0]), c0 + int(cols[-1]) + 1, r0 + int(rows[-1]) + 1)
+
+
 class _Detection(FrozenModel):
     p_max: float = Field(gt=0.0, le=1.0)
     distance_half_m: float = Field(gt=0.0)
@@ -446,7 +456,8 @@ class SimDetector:
                 continue
             mask = np.zeros((h, w), dtype=bool)
             mask[sl] = sub
-            out.append(Detection(mask=mask, label=label, confidence=1.0))
+            box = _tight_box(sub, sl[0].start, sl[1].start)
+            out.append(Detection(mask=mask, label=label, confidence=1.0, box_xyxy=box))
         out.sort(key=lambda d: -d.confidence)
         return out
 
@@ -471,7 +482,8 @@ class SimDetector:
             self._wanted_key, self._wanted_c = key, {canonical_label(v) for v in wanted}
         wanted_c = self._wanted_c
         det = model.detection
-        reports: list[tuple[NDArray[np.bool_], int, str, float]] = []
+        reports: list[tuple[NDArray[np.bool_], int, tuple[int, int, int, int] | None, str, float]]
+        reports = []
         visible = [k for k, _ in shown]
         boxes = dict(shown)
         for kk, sl in shown:
@@ -513,12 +525,13 @@ class SimDetector:
                 label = names[int(rng.choice(len(names), p=p / p.sum()))]
                 reports.append((*box, label, self._confidence(False, 0)))
         out: list[Detection] = []
-        for mask, n_px, label, conf in reports:
+        for mask, n_px, bbox, label, conf in reports:
             if wanted_c and canonical_label(label) not in wanted_c:
                 continue
             if n_px < self.min_pixels:
                 continue
-            out.append(Detection(mask=mask, label=self._phrase(label), confidence=conf))
+            phrase = self._phrase(label)
+            out.append(Detection(mask=mask, label=phrase, confidence=conf, box_xyxy=bbox))
         out.sort(key=lambda d: -d.confidence)
         return out
 
@@ -559,9 +572,9 @@ class SimDetector:
 
     def _background_box(
         self, ids: NDArray[np.int32], depth: NDArray[np.float32], rng: np.random.Generator
-    ) -> tuple[NDArray[np.bool_], int] | None:
-        """A random box of background (wall or floor) pixels with depth and its pixel count, or
-        None."""
+    ) -> tuple[NDArray[np.bool_], int, tuple[int, int, int, int] | None] | None:
+        """A random box of background (wall or floor) pixels with depth, its pixel count and
+        its box, or None."""
         fp = self.model.false_positives if self.model is not None else None
         assert fp is not None
         h, w = ids.shape
@@ -574,13 +587,13 @@ class SimDetector:
         if win.mean() < 0.5:
             return None
         mask[r0 : r0 + bh, c0 : c0 + bw] = win
-        return mask, int(np.count_nonzero(win))
+        return mask, int(np.count_nonzero(win)), _tight_box(win, r0, c0)
 
     def _bleed(
         self, ids: NDArray[np.int32], k: int, sl: tuple[slice, ...], rng: np.random.Generator
-    ) -> tuple[NDArray[np.bool_], int]:
+    ) -> tuple[NDArray[np.bool_], int, tuple[int, int, int, int] | None]:
         """The mask of instance ``k``, grown or shrunk by a few pixels, maybe with a blob of
-        background attached at a random boundary pixel, and its pixel count."""
+        background attached at a random boundary pixel, its pixel count and its box."""
         import cv2
 
         mm = self.model.mask if self.model is not None else None
@@ -603,4 +616,4 @@ class SimDetector:
                 cv2.circle(sub, (int(cc[i]), int(rr[i])), radius, 1, thickness=-1)
         mask = np.zeros((h, w), dtype=bool)
         mask[r0:r1, c0:c1] = sub.astype(bool)
-        return mask, int(np.count_nonzero(sub))
+        return mask, int(np.count_nonzero(sub)), _tight_box(sub, r0, c0)
