@@ -426,13 +426,21 @@ def _sub_spec(spec: GridSpec, window: tuple[slice, slice]) -> GridSpec:
 
 
 def _seeds(
-    space: NDArray[np.bool_], dist: NDArray[np.float32], spec: GridSpec, p: RoomParams
+    space: NDArray[np.bool_],
+    dist: NDArray[np.float32],
+    spec: GridSpec,
+    p: RoomParams,
+    *,
+    chains: bool = True,
 ) -> NDArray[np.int32]:
     """Seed labels (int32, 0 = none) of ``space``, ``dist`` its L1 distance to the background
     (:func:`_l1_distance`).
 
     Works component by component: each component of the eroded free space that is still above
     the seed window is a task with its own bounding box, so the work shrinks with the erosion.
+    A task that holds one regional maximum of the distance stays one component at every level
+    (:func:`_one_peak`): its levels' areas are a histogram, and its seed is found without
+    labelling them (:func:`_chain_end`; ``chains=False`` labels every level, the same seeds).
     """
     import cv2
 
@@ -455,11 +463,17 @@ def _seeds(
     # unless it is small enough to appear and vanish within one level (then the watershed
     # floods it from its neighbours).
     depth = np.minimum(dist, 255).astype(np.uint8) if p.max_iterations < 255 else dist
+    peaks = _regional_maxima(depth) if chains else (np.zeros(0, np.intp), np.zeros(0, np.intp))
     tasks: list[tuple[int, int, NDArray[Any], int, int]] = [
         (0, 0, depth, 0, int(np.count_nonzero(depth)))
     ]
     while tasks:
         r0, c0, dm, k0, area0 = tasks.pop()
+        if chains and area0 > hi and _one_peak(peaks, r0, c0, dm, k0):
+            end = _chain_end(dm, k0, area0, lo, hi, p.max_iterations)
+            if end is not None:
+                put(r0, c0, dm > end)
+            continue
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
         level = dm > k
         n, lab = _labels(level, connectivity=8)
@@ -485,6 +499,69 @@ def _seeds(
             else:
                 put(r0 + y, c0 + x, comp)
     return seeds
+
+
+def _regional_maxima(depth: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """One cell ``(rows, cols)`` of each regional maximum of ``depth`` over ``depth > 0``: a
+    plateau of one value without a higher 8-neighbour.
+
+    A cell not lower than its neighbours lies on a regional maximum unless its plateau
+    reaches a cell that is lower than a neighbour; a component of such cells is a maximum
+    when none of its cells has a neighbour of the same value outside them.
+    """
+    import cv2
+
+    k3 = np.ones((3, 3), np.uint8)
+    top = (depth == cv2.dilate(depth, k3)) & (depth > 0)
+    n, lab = _labels(top, connectivity=8)
+    leak = top & (cv2.dilate(np.where(top, 0, depth).astype(depth.dtype), k3) == depth)
+    keep = np.ones(n, dtype=bool)
+    keep[lab[leak]] = False
+    keep[0] = False
+    cells = np.flatnonzero(top)
+    first = np.full(n, cells.size, dtype=np.intp)
+    np.minimum.at(first, lab.ravel()[cells], np.arange(cells.size))
+    rows, cols = np.divmod(cells[first[keep]], depth.shape[1])
+    return rows, cols
+
+
+def _one_peak(
+    peaks: tuple[NDArray[np.intp], NDArray[np.intp]], r0: int, c0: int, dm: NDArray[Any], k0: int
+) -> bool:
+    """Whether the cells ``dm > k0`` of a task of :func:`_seeds` (its box at ``(r0, c0)``)
+    hold exactly one regional maximum (``peaks``: :func:`_regional_maxima` of the whole
+    depth).
+
+    Then every level ``dm > k``, ``k >= k0``, is one connected component (each component of a
+    level holds a regional maximum), and the task's erosion is a chain (:func:`_chain_end`).
+    The task's cells are a component of the whole depth above ``k0``, so the maxima inside
+    it are the whole depth's, each one entirely inside or outside.
+    """
+    h, w = dm.shape
+    rows, cols = peaks[0] - r0, peaks[1] - c0
+    inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    hits = dm[rows[inside], cols[inside]] > k0
+    return int(np.count_nonzero(hits)) == 1
+
+
+def _chain_end(
+    dm: NDArray[Any], k0: int, area0: int, lo: float, hi: float, max_iterations: int
+) -> int | None:
+    """The level at which the erosion of a one-peak task ends in a seed (None: no seed).
+
+    Replays :func:`_seeds`' steps on the areas of the levels (a histogram of ``dm``).
+    """
+    hist = np.bincount(dm.ravel().astype(np.intp))
+    above = (hist[::-1].cumsum()[::-1] - hist).tolist()  # above[k] = cells with dm > k
+    while True:
+        k = min(k0 + (2 if area0 > 4 * hi else 1), max_iterations)
+        area = above[k] if k < len(above) else 0
+        if area == 0:
+            return k0 if area0 >= lo else None
+        if area > hi and k < max_iterations:
+            k0, area0 = k, area
+            continue
+        return None if area < lo else k
 
 
 def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
@@ -913,8 +990,8 @@ def _seed_and_flood(
     import cv2
 
     f = int(round(p.seed_resolution_m / spec.resolution_m))
-    dist = _l1_distance(space)
     if f < 2:
+        dist = _l1_distance(space)
         seeds = _seeds(space, dist, spec, p)
         lab = _flood(seeds, dist, space)
         return post(lab, space, spec) if post is not None else lab
@@ -939,7 +1016,38 @@ def _seed_and_flood(
     up = cv2.resize(clab, (W * f, H * f), interpolation=cv2.INTER_NEAREST_EXACT)[:h, :w]
     np.multiply(up, space, out=lab[1:-1, 1:-1])
     todo = np.flatnonzero(space & (up == 0))
-    return _flood_padded(lab, dist, todo)
+    return _flood_padded(lab, _l1_distance_at(space, todo, 2 * f), todo)
+
+
+def _l1_distance_at(
+    space: NDArray[np.bool_], cells: NDArray[np.intp], steps: int
+) -> NDArray[np.float32]:
+    """:func:`_l1_distance` of ``space`` at the flat indices ``cells`` only.
+
+    The distance exceeds ``j`` exactly on the ``j``-fold erosion of ``space`` by a 3 × 3 cross
+    (the grid's edge counts as background): when no cell is left after at most ``steps``
+    erosions, the distances are counted from them, without the whole transform. (The cells
+    the coarse grid of :func:`_seed_and_flood` could not hold are within ``2 (f - 1)`` cells
+    of the background.)
+    """
+    import cv2
+
+    if cells.size == 0:
+        return np.zeros(0, dtype=np.float32)
+    h, w = space.shape
+    level = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    level[1:-1, 1:-1] = space
+    at = cells + 2 * (cells // w) + w + 3  # the cells in the padded grid
+    out = np.ones(cells.size, dtype=np.float32)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    for _ in range(steps):
+        level = cv2.erode(level, cross, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        inside = level.ravel()[at].view(bool)
+        if not inside.any():
+            return out
+        out += inside
+    full: NDArray[np.float32] = _l1_distance(space).ravel()[cells]
+    return full
 
 
 def _flood(
@@ -955,21 +1063,23 @@ def _flood(
     h, w = space.shape
     lab = np.zeros((h + 2, w + 2), dtype=np.int32)
     lab[1:-1, 1:-1] = seeds
-    return _flood_padded(lab, dist, np.flatnonzero(space & (seeds == 0)))
+    todo = np.flatnonzero(space & (seeds == 0))
+    return _flood_padded(lab, dist.ravel()[todo], todo)
 
 
 def _flood_padded(
     lab: NDArray[np.int32], dist: NDArray[np.float32], todo: NDArray[np.intp]
 ) -> NDArray[np.int32]:
     """:func:`_flood` on a label buffer padded by one 0 cell (filled in place; its inside is
-    returned), ``todo`` = flat indices (unpadded grid) of the cells to flood."""
+    returned), ``todo`` = flat indices (unpadded grid) of the cells to flood and ``dist``
+    their distances (same length)."""
     W = lab.shape[1]
     w = W - 2
     out: NDArray[np.int32] = lab[1:-1, 1:-1]
     if todo.size == 0:
         return out
     flat = lab.ravel()
-    key = dist.ravel()[todo].astype(np.int32)
+    key = dist.astype(np.int32)
     # A cell is kept as its index in ``lab`` minus W + 1, so that its four neighbours are the
     # same index into four views of ``lab``: no index arithmetic in the sweeps.
     idx = todo + 2 * (todo // w)
