@@ -487,14 +487,17 @@ def render_overlay(grid: OccupancyGrid, labels: ArrayLike) -> NDArray[np.uint8]:
     Free cells are white, occupied black, unknown grey; room cells are blended with one colour
     per label and room borders are drawn darker.
     """
-    lab = check_array(labels, "labels", shape=grid.spec.shape, dtype=np.int64)
+    import cv2
+
+    lab = check_array(labels, "labels", shape=grid.spec.shape)
+    if lab.dtype != np.int32:  # the segmentation's labels are used as they are
+        lab = check_array(lab, "labels", dtype=np.int64)
     n = int(lab.max()) if lab.size else 0
     lab = np.maximum(lab, 0, dtype=np.int32 if n < 2**28 else np.int64)
     # One colour per (label, state) with state 0 occupied, 1 unknown, 2 free, 3 room border:
     # the picture is one table lookup. Label 0 (no room) shows the grey level itself.
-    state = np.ones(grid.spec.shape, dtype=lab.dtype)
-    state[grid.free] = 2
-    state[grid.occupied] = 0
+    state = np.add(grid.free.view(np.uint8), 1)
+    np.multiply(state, ~grid.occupied, out=state)
     greys = np.array([0.0, 205.0, 255.0])
     table = np.zeros((n + 1, 4, 3), dtype=np.uint8)
     table[0, :3] = greys[:, None].astype(np.uint8)
@@ -506,9 +509,16 @@ def render_overlay(grid: OccupancyGrid, labels: ArrayLike) -> NDArray[np.uint8]:
         edge = np.zeros(lab.shape, dtype=bool)
         edge[:, 1:] |= (lab[:, 1:] != lab[:, :-1]) & room[:, 1:] & room[:, :-1]
         edge[1:, :] |= (lab[1:, :] != lab[:-1, :]) & room[1:, :] & room[:-1, :]
-        state[edge] = 3
+        np.putmask(state, edge, 3)
     code = lab * 4 + state
-    out: NDArray[np.uint8] = np.take(table.reshape(-1, 3), code[::-1], axis=0)
+    # The lookup gathers 4-byte BGRx colours (one word per cell: numpy's fast path for a 1-D
+    # table), then the fourth byte is dropped.
+    bgrx = np.zeros((table.shape[0] * 4, 4), dtype=np.uint8)
+    bgrx[:, :3] = table.reshape(-1, 3)
+    words = np.take(bgrx.view(np.uint32).ravel(), code[::-1])
+    out: NDArray[np.uint8] = cv2.cvtColor(
+        words.view(np.uint8).reshape(*words.shape, 4), cv2.COLOR_BGRA2BGR
+    )
     return out
 
 
