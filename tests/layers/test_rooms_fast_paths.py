@@ -137,3 +137,14 @@ def test_l1_distance_at_beside_walls_needs_no_transform(monkeypatch: pytest.Monk
 
     monkeypatch.setattr("strive.layers.rooms._l1_distance", fail)
     np.testing.assert_array_equal(_l1_distance_at(space, cells, 2), expected)
+
+
+def test_params_schema_describes_every_field_with_its_docstring() -> None:
+    docs_extraction = pytest.importorskip("pydantic._internal._docs_extraction")
+    expected = docs_extraction.extract_docstrings_from_cls(RoomParams, use_inspect=True)
+    props = RoomParams.model_json_schema()["properties"]
+    assert set(expected) == set(RoomParams.model_fields) == set(props)
+    for name, doc in expected.items():
+        assert doc
+        assert props[name]["description"] == doc
+    assert props["max_iterations"]["description"] == "Background dilations (3×3 cross), at most."

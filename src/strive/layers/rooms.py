@@ -153,6 +153,59 @@ class RoomSegmentation:
         raise InputError(f"label {label} is not a room of this segmentation")
 
 
+def _attribute_docstrings(cls: type[Any]) -> dict[str, str]:
+    """The docstrings of the annotated attributes of a class, read from its source lines.
+
+    The same rule as pydantic's ``use_attribute_docstrings`` (a string right after an
+    annotated assignment, cleaned with :func:`inspect.cleandoc`), on the lines of the class
+    alone; an empty dict when the source is not available.
+    """
+    import ast
+    import inspect
+    import linecache
+    import sys
+
+    module = sys.modules.get(cls.__module__)
+    lines = linecache.getlines(getattr(module, "__file__", None) or "")
+    head = f"class {cls.__name__}("
+    start = next((i for i, line in enumerate(lines) if line.startswith(head)), None)
+    if start is None:
+        return {}
+    end = next(
+        (i for i in range(start + 1, len(lines)) if lines[i][:1] not in ("", " ", "\n", "#")),
+        len(lines),
+    )
+    body = ast.parse("".join(lines[start:end])).body[0]
+    out: dict[str, str] = {}
+    if not isinstance(body, ast.ClassDef):
+        return out
+    for node, after in zip(body.body, body.body[1:], strict=False):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
+            out[node.target.id] = inspect.cleandoc(after.value.value)
+    return out
+
+
+def _describe_fields(schema: dict[str, Any], cls: type[Any]) -> None:
+    """``json_schema_extra`` of :class:`RoomParams`: each field's attribute docstring as its
+    ``description``.
+
+    (pydantic's ``use_attribute_docstrings`` finds the class source when the class is built,
+    through the call stack and :func:`inspect.getmodule`, which resolves the path of every
+    module loaded so far: about 50 ms of a ``strive rooms`` process, which never asks for a
+    schema. Here the class's own lines are read when a schema is made.)
+    """
+    props = schema.get("properties", {})
+    for name, doc in _attribute_docstrings(cls).items():
+        if name in props:
+            props[name]["description"] = doc
+
+
 class RoomParams(FrozenModel):
     """Parameters of the room segmentation (defaults: DESIGN.md §4 and the authors' code).
 
@@ -160,7 +213,7 @@ class RoomParams(FrozenModel):
     ``description`` in :meth:`~pydantic.BaseModel.model_json_schema`.
     """
 
-    model_config = ConfigDict(use_attribute_docstrings=True)
+    model_config = ConfigDict(json_schema_extra=_describe_fields)
 
     max_iterations: PosInt = 100
     """Background dilations (3×3 cross), at most."""
