@@ -1,11 +1,13 @@
 """The room segmentation's shortcuts give exactly what the plain steps give.
 
 Each fast path of :mod:`strive.layers.rooms` is cross-checked against the slow computation it
-replaces: the one-peak chains of the seeds against labelling every level, the distances at a
+replaces: the seeds' chains and split search against labelling every level, the distances at a
 few cells against the whole transform, the regional maxima against a brute-force search.
 """
 
 from __future__ import annotations
+
+from unittest import mock
 
 import cv2
 import numpy as np
@@ -96,8 +98,11 @@ def test_seeds_chains_match_labelling_every_level(
     spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=space.shape)
     p = RoomParams(seed_min_area_m2=lo_m2, seed_max_area_m2=hi_m2, max_iterations=iterations)
     dist = _l1_distance(space)
-    fast = _seeds(space, dist, spec, p)
-    np.testing.assert_array_equal(fast, _seeds(space, dist, spec, p, chains=False))
+    plain = _seeds(space, dist, spec, p, chains=False)
+    np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
+    # The split search on every task, however many maxima it holds.
+    with mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6):
+        np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
 
 
 @pytest.mark.parametrize("seed", [7, 3])
@@ -107,9 +112,11 @@ def test_seeds_chains_on_the_bench_floor(seed: int) -> None:
     spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=space.shape)
     p = RoomParams()
     dist = _l1_distance(space)
-    fast = _seeds(space, dist, spec, p)
-    assert fast.max() > 10
-    np.testing.assert_array_equal(fast, _seeds(space, dist, spec, p, chains=False))
+    plain = _seeds(space, dist, spec, p, chains=False)
+    assert plain.max() > 10
+    np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
+    with mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6):
+        np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
 
 
 @settings(max_examples=40, deadline=None)

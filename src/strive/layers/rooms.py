@@ -491,9 +491,11 @@ def _seeds(
 
     Works component by component: each component of the eroded free space that is still above
     the seed window is a task with its own bounding box, so the work shrinks with the erosion.
-    A task that holds one regional maximum of the distance stays one component at every level
-    (:func:`_one_peak`): its levels' areas are a histogram, and its seed is found without
-    labelling them (:func:`_chain_end`; ``chains=False`` labels every level, the same seeds).
+    While a task stays one component its levels' areas are a histogram of the distance
+    (:func:`_chain_levels`), and a task with few regional maxima (:func:`_task_peaks`) finds
+    the level of its first split by bisection (:func:`_first_split`; none when it holds one
+    maximum) instead of labelling every level. ``chains=False`` labels every level: the same
+    seeds.
     """
     import cv2
 
@@ -522,11 +524,23 @@ def _seeds(
     ]
     while tasks:
         r0, c0, dm, k0, area0 = tasks.pop()
-        if chains and area0 > hi and _one_peak(peaks, r0, c0, dm, k0):
-            end = _chain_end(dm, k0, area0, lo, hi, p.max_iterations)
-            if end is not None:
-                put(r0, c0, dm > end)
-            continue
+        if chains and area0 > hi:
+            tops = _task_peaks(peaks, r0, c0, dm, k0)
+            if len(tops) <= _MAX_SPLIT_SEARCH_PEAKS:
+                levels, areas = _chain_levels(dm, k0, area0, hi, p.max_iterations)
+                t = _first_split(dm, levels, areas, tops)
+                if t is None:  # one component at every level it reaches: a chain
+                    if areas[-1] == 0:  # it vanishes: seeded as it was one level before
+                        last = levels[-2] if len(levels) > 1 else k0
+                        if (areas[-2] if len(areas) > 1 else area0) >= lo:
+                            put(r0, c0, dm > last)
+                    elif areas[-1] >= lo:
+                        put(r0, c0, dm > levels[-1])
+                    continue
+                if t > 0:  # skip to the level before the split, cut to its box
+                    k0, area0 = levels[t - 1], areas[t - 1]
+                    x, y, bw, bh = cv2.boundingRect((dm > k0).view(np.uint8))
+                    r0, c0, dm = r0 + y, c0 + x, dm[y : y + bh, x : x + bw]
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
         level = dm > k
         n, lab = _labels(level, connectivity=8)
@@ -578,43 +592,86 @@ def _regional_maxima(depth: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.
     return rows, cols
 
 
-def _one_peak(
-    peaks: tuple[NDArray[np.intp], NDArray[np.intp]], r0: int, c0: int, dm: NDArray[Any], k0: int
-) -> bool:
-    """Whether the cells ``dm > k0`` of a task of :func:`_seeds` (its box at ``(r0, c0)``)
-    hold exactly one regional maximum (``peaks``: :func:`_regional_maxima` of the whole
-    depth).
+#: Tasks of :func:`_seeds` with at most this many regional maxima look for the level of their
+#: first split (:func:`_first_split`) instead of labelling every level; more maxima (the
+#: whole floor at the first levels) split within a few levels anyway.
+_MAX_SPLIT_SEARCH_PEAKS = 4
 
-    Then every level ``dm > k``, ``k >= k0``, is one connected component (each component of a
-    level holds a regional maximum), and the task's erosion is a chain (:func:`_chain_end`).
+
+def _task_peaks(
+    peaks: tuple[NDArray[np.intp], NDArray[np.intp]], r0: int, c0: int, dm: NDArray[Any], k0: int
+) -> list[int]:
+    """The values, largest first, of the regional maxima inside a task of :func:`_seeds`
+    (the cells ``dm > k0``, its box at ``(r0, c0)``; ``peaks``: :func:`_regional_maxima` of
+    the whole depth).
+
     The task's cells are a component of the whole depth above ``k0``, so the maxima inside
-    it are the whole depth's, each one entirely inside or outside.
+    it are the whole depth's, each one entirely inside or outside, and every component of a
+    deeper level holds at least one of them.
     """
     h, w = dm.shape
     rows, cols = peaks[0] - r0, peaks[1] - c0
     inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
-    hits = dm[rows[inside], cols[inside]] > k0
-    return int(np.count_nonzero(hits)) == 1
+    values = dm[rows[inside], cols[inside]]
+    out: list[int] = sorted(values[values > k0].tolist(), reverse=True)
+    return out
 
 
-def _chain_end(
-    dm: NDArray[Any], k0: int, area0: int, lo: float, hi: float, max_iterations: int
-) -> int | None:
-    """The level at which the erosion of a one-peak task ends in a seed (None: no seed).
-
-    Replays :func:`_seeds`' steps on the areas of the levels (a histogram of ``dm``).
-    """
+def _chain_levels(
+    dm: NDArray[Any], k0: int, area0: int, hi: float, max_iterations: int
+) -> tuple[list[int], list[int]]:
+    """The levels a task of :func:`_seeds` steps through while it stays one component, and
+    their areas (a histogram of ``dm``), up to the level where it vanishes, enters the seed
+    window or reaches ``max_iterations``."""
     hist = np.bincount(dm.ravel().astype(np.intp))
     above = (hist[::-1].cumsum()[::-1] - hist).tolist()  # above[k] = cells with dm > k
+    levels, areas = [], []
     while True:
         k = min(k0 + (2 if area0 > 4 * hi else 1), max_iterations)
         area = above[k] if k < len(above) else 0
-        if area == 0:
-            return k0 if area0 >= lo else None
-        if area > hi and k < max_iterations:
-            k0, area0 = k, area
+        levels.append(k)
+        areas.append(area)
+        if area == 0 or area <= hi or k >= max_iterations:
+            return levels, areas
+        k0, area0 = k, area
+
+
+def _first_split(
+    dm: NDArray[Any], levels: list[int], areas: list[int], tops: list[int]
+) -> int | None:
+    """The first index of ``levels`` (:func:`_chain_levels`) at which ``dm > level`` has
+    several components, or None.
+
+    Every component of a level holds one of the task's regional maxima above it (values
+    ``tops``, largest first). Between two consecutive maximum values the set of maxima above
+    the level is fixed, and "one component" holds on a prefix of the levels (two maxima
+    joined at a level are joined at every lower one), so each such stretch is searched by
+    bisection; above the second-largest maximum there is one component.
+    """
+
+    def one(i: int) -> bool:
+        n, _ = _labels(dm > levels[i], connectivity=8)
+        return n <= 2
+
+    i, count = 0, len(levels)
+    for j in range(len(tops), 1, -1):  # stretches with j maxima above the level
+        floor = tops[j] if j < len(tops) else -1  # levels >= it have at most j maxima
+        stretch = []
+        while i < count and levels[i] < tops[j - 1]:
+            if levels[i] >= floor and areas[i] > 0:
+                stretch.append(i)
+            i += 1
+        if not stretch or one(stretch[-1]):
             continue
-        return None if area < lo else k
+        lo, hi = 0, len(stretch) - 1  # stretch[hi] splits; find the first that does
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if one(stretch[mid]):
+                lo = mid + 1
+            else:
+                hi = mid
+        return stretch[lo]
+    return None
 
 
 def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
