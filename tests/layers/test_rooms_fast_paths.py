@@ -22,6 +22,7 @@ from strive.layers.rooms import (
     _l1_distance,
     _l1_distance_at,
     _regional_maxima,
+    _relabel,
     _seeds,
 )
 
@@ -155,3 +156,15 @@ def test_params_schema_describes_every_field_with_its_docstring() -> None:
         assert doc
         assert props[name]["description"] == doc
     assert props["max_iterations"]["description"] == "Background dilations (3×3 cross), at most."
+
+
+@pytest.mark.parametrize("n", [1, 44, 255, 256, 3000])
+def test_relabel_matches_a_table_lookup(n: int) -> None:
+    rng = np.random.default_rng(n)
+    labels = rng.integers(0, n + 1, size=(37, 53)).astype(np.int32)
+    lut = np.zeros(n + 1, dtype=np.int32)
+    lut[1:] = rng.permutation(n) + 1
+    lut[rng.random(n + 1) < 0.2] = 0
+    got = _relabel(labels, lut)
+    assert got.dtype == np.int32
+    np.testing.assert_array_equal(got, lut[labels])

@@ -1037,7 +1037,7 @@ def _finish(labels: NDArray[np.int32], spec: GridSpec, *, min_px: float = 0.0) -
     lut = np.zeros(n + 1, dtype=np.int32)
     lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
     if old.size != n or np.any(lut[1:] != np.arange(1, n + 1)):
-        labels = np.take(lut, labels)
+        labels = _relabel(labels, lut)
     res = spec.resolution_m
     x0, y0 = spec.origin_xy
     rooms = []
@@ -1066,6 +1066,24 @@ def _finish(labels: NDArray[np.int32], spec: GridSpec, *, min_px: float = 0.0) -
     return RoomSegmentation(
         labels=labels, spec=spec, rooms=tuple(rooms), adjacency=tuple(adjacency)
     )
+
+
+def _relabel(labels: NDArray[np.int32], lut: NDArray[np.int32]) -> NDArray[np.int32]:
+    """``lut[labels]`` as a new int32 image (``labels`` in ``0 .. len(lut) - 1``).
+
+    With fewer than 256 labels the lookup runs on bytes (``cv2.LUT``), which avoids numpy
+    converting the whole image to 8-byte indices first: a third of the time on a floor.
+    """
+    import cv2
+
+    if lut.size <= 256:
+        table = np.zeros(256, dtype=np.uint8)
+        table[: lut.size] = lut
+        small = np.asarray(cv2.LUT(labels.astype(np.uint8), table))
+        as_int: NDArray[np.int32] = small.astype(np.int32)
+        return as_int
+    out: NDArray[np.int32] = np.take(lut, labels)
+    return out
 
 
 def _l1_distance(space: NDArray[np.bool_]) -> NDArray[np.float32]:
