@@ -84,6 +84,12 @@ def test_regional_maxima_match_brute_force(seed: int, size: int) -> None:
     assert set(hit) == plateaus
 
 
+def _plain_seeds(space: np.ndarray, dist: np.ndarray, spec: GridSpec, p: RoomParams) -> np.ndarray:
+    """The seeds labelled level by level with OpenCV's statistics at every split."""
+    with mock.patch("strive.layers.rooms._RUN_STATS_MIN_CELLS", 10**12):
+        return _seeds(space, dist, spec, p, chains=False)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     seed=st.integers(0, 10_000),
@@ -99,10 +105,14 @@ def test_seeds_chains_match_labelling_every_level(
     spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=space.shape)
     p = RoomParams(seed_min_area_m2=lo_m2, seed_max_area_m2=hi_m2, max_iterations=iterations)
     dist = _l1_distance(space)
-    plain = _seeds(space, dist, spec, p, chains=False)
+    plain = _plain_seeds(space, dist, spec, p)
     np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
-    # The split search on every task, however many maxima it holds.
-    with mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6):
+    # The split search on every task, however many maxima it holds, and the run statistics
+    # on every split level.
+    with (
+        mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6),
+        mock.patch("strive.layers.rooms._RUN_STATS_MIN_CELLS", 0),
+    ):
         np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
 
 
@@ -113,10 +123,13 @@ def test_seeds_chains_on_the_bench_floor(seed: int) -> None:
     spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=space.shape)
     p = RoomParams()
     dist = _l1_distance(space)
-    plain = _seeds(space, dist, spec, p, chains=False)
+    plain = _plain_seeds(space, dist, spec, p)
     assert plain.max() > 10
     np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
-    with mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6):
+    with (
+        mock.patch("strive.layers.rooms._MAX_SPLIT_SEARCH_PEAKS", 10**6),
+        mock.patch("strive.layers.rooms._RUN_STATS_MIN_CELLS", 0),
+    ):
         np.testing.assert_array_equal(_seeds(space, dist, spec, p), plain)
 
 

@@ -551,6 +551,9 @@ def _seeds(
         if n == 2:  # one component, the whole level (most tasks): no statistics needed
             cells = level.view(np.uint8)
             stats = [[*cv2.boundingRect(cells), cv2.countNonZero(cells)]]
+        elif level.size >= _RUN_STATS_MIN_CELLS:  # boxes and areas from the labels' runs
+            tb = _label_table(lab, n - 1, pairs=False)
+            stats = np.stack([tb.c0, tb.r0, tb.c1 - tb.c0, tb.r1 - tb.r0, tb.count], 1)[1:].tolist()
         else:
             n, lab, table = _components(level, connectivity=8)
             stats = table.tolist()[1:]
@@ -591,6 +594,11 @@ def _regional_maxima(depth: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.
     rows, cols = np.divmod(cells[first[keep]], depth.shape[1])
     return rows, cols
 
+
+#: On a level of at least this many cells that splits, :func:`_seeds` takes the components'
+#: boxes and areas from the labels' runs (:func:`_label_table`) instead of labelling again
+#: with OpenCV's statistics, which visit every cell (on smaller boxes those are cheaper).
+_RUN_STATS_MIN_CELLS = 50_000
 
 #: Tasks of :func:`_seeds` with at most this many regional maxima look for the level of their
 #: first split (:func:`_first_split`) instead of labelling every level; more maxima (the
