@@ -153,6 +153,59 @@ class RoomSegmentation:
         raise InputError(f"label {label} is not a room of this segmentation")
 
 
+def _attribute_docstrings(cls: type[Any]) -> dict[str, str]:
+    """The docstrings of the annotated attributes of a class, read from its source lines.
+
+    The same rule as pydantic's ``use_attribute_docstrings`` (a string right after an
+    annotated assignment, cleaned with :func:`inspect.cleandoc`), on the lines of the class
+    alone; an empty dict when the source is not available.
+    """
+    import ast
+    import inspect
+    import linecache
+    import sys
+
+    module = sys.modules.get(cls.__module__)
+    lines = linecache.getlines(getattr(module, "__file__", None) or "")
+    head = f"class {cls.__name__}("
+    start = next((i for i, line in enumerate(lines) if line.startswith(head)), None)
+    if start is None:
+        return {}
+    end = next(
+        (i for i in range(start + 1, len(lines)) if lines[i][:1] not in ("", " ", "\n", "#")),
+        len(lines),
+    )
+    body = ast.parse("".join(lines[start:end])).body[0]
+    out: dict[str, str] = {}
+    if not isinstance(body, ast.ClassDef):
+        return out
+    for node, after in zip(body.body, body.body[1:], strict=False):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
+            out[node.target.id] = inspect.cleandoc(after.value.value)
+    return out
+
+
+def _describe_fields(schema: dict[str, Any], cls: type[Any]) -> None:
+    """``json_schema_extra`` of :class:`RoomParams`: each field's attribute docstring as its
+    ``description``.
+
+    (pydantic's ``use_attribute_docstrings`` finds the class source when the class is built,
+    through the call stack and :func:`inspect.getmodule`, which resolves the path of every
+    module loaded so far: about 50 ms of a ``strive rooms`` process, which never asks for a
+    schema. Here the class's own lines are read when a schema is made.)
+    """
+    props = schema.get("properties", {})
+    for name, doc in _attribute_docstrings(cls).items():
+        if name in props:
+            props[name]["description"] = doc
+
+
 class RoomParams(FrozenModel):
     """Parameters of the room segmentation (defaults: DESIGN.md §4 and the authors' code).
 
@@ -160,7 +213,7 @@ class RoomParams(FrozenModel):
     ``description`` in :meth:`~pydantic.BaseModel.model_json_schema`.
     """
 
-    model_config = ConfigDict(use_attribute_docstrings=True)
+    model_config = ConfigDict(json_schema_extra=_describe_fields)
 
     max_iterations: PosInt = 100
     """Background dilations (3×3 cross), at most."""
@@ -426,13 +479,23 @@ def _sub_spec(spec: GridSpec, window: tuple[slice, slice]) -> GridSpec:
 
 
 def _seeds(
-    space: NDArray[np.bool_], dist: NDArray[np.float32], spec: GridSpec, p: RoomParams
+    space: NDArray[np.bool_],
+    dist: NDArray[np.float32],
+    spec: GridSpec,
+    p: RoomParams,
+    *,
+    chains: bool = True,
 ) -> NDArray[np.int32]:
     """Seed labels (int32, 0 = none) of ``space``, ``dist`` its L1 distance to the background
     (:func:`_l1_distance`).
 
     Works component by component: each component of the eroded free space that is still above
     the seed window is a task with its own bounding box, so the work shrinks with the erosion.
+    While a task stays one component its levels' areas are a histogram of the distance
+    (:func:`_chain_levels`), and a task with few regional maxima (:func:`_task_peaks`) finds
+    the level of its first split by bisection (:func:`_first_split`; none when it holds one
+    maximum) instead of labelling every level. ``chains=False`` labels every level: the same
+    seeds.
     """
     import cv2
 
@@ -455,11 +518,29 @@ def _seeds(
     # unless it is small enough to appear and vanish within one level (then the watershed
     # floods it from its neighbours).
     depth = np.minimum(dist, 255).astype(np.uint8) if p.max_iterations < 255 else dist
+    peaks = _regional_maxima(depth) if chains else (np.zeros(0, np.intp), np.zeros(0, np.intp))
     tasks: list[tuple[int, int, NDArray[Any], int, int]] = [
         (0, 0, depth, 0, int(np.count_nonzero(depth)))
     ]
     while tasks:
         r0, c0, dm, k0, area0 = tasks.pop()
+        if chains and area0 > hi:
+            tops = _task_peaks(peaks, r0, c0, dm, k0)
+            if len(tops) <= _MAX_SPLIT_SEARCH_PEAKS:
+                levels, areas = _chain_levels(dm, k0, area0, hi, p.max_iterations)
+                t = _first_split(dm, levels, areas, tops)
+                if t is None:  # one component at every level it reaches: a chain
+                    if areas[-1] == 0:  # it vanishes: seeded as it was one level before
+                        last = levels[-2] if len(levels) > 1 else k0
+                        if (areas[-2] if len(areas) > 1 else area0) >= lo:
+                            put(r0, c0, dm > last)
+                    elif areas[-1] >= lo:
+                        put(r0, c0, dm > levels[-1])
+                    continue
+                if t > 0:  # skip to the level before the split, cut to its box
+                    k0, area0 = levels[t - 1], areas[t - 1]
+                    x, y, bw, bh = cv2.boundingRect((dm > k0).view(np.uint8))
+                    r0, c0, dm = r0 + y, c0 + x, dm[y : y + bh, x : x + bw]
         k = min(k0 + (2 if area0 > 4 * hi else 1), p.max_iterations)
         level = dm > k
         n, lab = _labels(level, connectivity=8)
@@ -470,6 +551,9 @@ def _seeds(
         if n == 2:  # one component, the whole level (most tasks): no statistics needed
             cells = level.view(np.uint8)
             stats = [[*cv2.boundingRect(cells), cv2.countNonZero(cells)]]
+        elif level.size >= _RUN_STATS_MIN_CELLS:  # boxes and areas from the labels' runs
+            tb = _label_table(lab, n - 1, pairs=False)
+            stats = np.stack([tb.c0, tb.r0, tb.c1 - tb.c0, tb.r1 - tb.r0, tb.count], 1)[1:].tolist()
         else:
             n, lab, table = _components(level, connectivity=8)
             stats = table.tolist()[1:]
@@ -485,6 +569,117 @@ def _seeds(
             else:
                 put(r0 + y, c0 + x, comp)
     return seeds
+
+
+def _regional_maxima(depth: NDArray[Any]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """One cell ``(rows, cols)`` of each regional maximum of ``depth`` over ``depth > 0``: a
+    plateau of one value without a higher 8-neighbour.
+
+    A cell not lower than its neighbours lies on a regional maximum unless its plateau
+    reaches a cell that is lower than a neighbour; a component of such cells is a maximum
+    when none of its cells has a neighbour of the same value outside them.
+    """
+    import cv2
+
+    k3 = np.ones((3, 3), np.uint8)
+    top = (depth == cv2.dilate(depth, k3)) & (depth > 0)
+    n, lab = _labels(top, connectivity=8)
+    leak = top & (cv2.dilate(np.where(top, 0, depth).astype(depth.dtype), k3) == depth)
+    keep = np.ones(n, dtype=bool)
+    keep[lab[leak]] = False
+    keep[0] = False
+    cells = np.flatnonzero(top)
+    first = np.full(n, cells.size, dtype=np.intp)
+    np.minimum.at(first, lab.ravel()[cells], np.arange(cells.size))
+    rows, cols = np.divmod(cells[first[keep]], depth.shape[1])
+    return rows, cols
+
+
+#: On a level of at least this many cells that splits, :func:`_seeds` takes the components'
+#: boxes and areas from the labels' runs (:func:`_label_table`) instead of labelling again
+#: with OpenCV's statistics, which visit every cell (on smaller boxes those are cheaper).
+_RUN_STATS_MIN_CELLS = 50_000
+
+#: Tasks of :func:`_seeds` with at most this many regional maxima look for the level of their
+#: first split (:func:`_first_split`) instead of labelling every level; more maxima (the
+#: whole floor at the first levels) split within a few levels anyway.
+_MAX_SPLIT_SEARCH_PEAKS = 4
+
+
+def _task_peaks(
+    peaks: tuple[NDArray[np.intp], NDArray[np.intp]], r0: int, c0: int, dm: NDArray[Any], k0: int
+) -> list[int]:
+    """The values, largest first, of the regional maxima inside a task of :func:`_seeds`
+    (the cells ``dm > k0``, its box at ``(r0, c0)``; ``peaks``: :func:`_regional_maxima` of
+    the whole depth).
+
+    The task's cells are a component of the whole depth above ``k0``, so the maxima inside
+    it are the whole depth's, each one entirely inside or outside, and every component of a
+    deeper level holds at least one of them.
+    """
+    h, w = dm.shape
+    rows, cols = peaks[0] - r0, peaks[1] - c0
+    inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    values = dm[rows[inside], cols[inside]]
+    out: list[int] = sorted(values[values > k0].tolist(), reverse=True)
+    return out
+
+
+def _chain_levels(
+    dm: NDArray[Any], k0: int, area0: int, hi: float, max_iterations: int
+) -> tuple[list[int], list[int]]:
+    """The levels a task of :func:`_seeds` steps through while it stays one component, and
+    their areas (a histogram of ``dm``), up to the level where it vanishes, enters the seed
+    window or reaches ``max_iterations``."""
+    hist = np.bincount(dm.ravel().astype(np.intp))
+    above = (hist[::-1].cumsum()[::-1] - hist).tolist()  # above[k] = cells with dm > k
+    levels, areas = [], []
+    while True:
+        k = min(k0 + (2 if area0 > 4 * hi else 1), max_iterations)
+        area = above[k] if k < len(above) else 0
+        levels.append(k)
+        areas.append(area)
+        if area == 0 or area <= hi or k >= max_iterations:
+            return levels, areas
+        k0, area0 = k, area
+
+
+def _first_split(
+    dm: NDArray[Any], levels: list[int], areas: list[int], tops: list[int]
+) -> int | None:
+    """The first index of ``levels`` (:func:`_chain_levels`) at which ``dm > level`` has
+    several components, or None.
+
+    Every component of a level holds one of the task's regional maxima above it (values
+    ``tops``, largest first). Between two consecutive maximum values the set of maxima above
+    the level is fixed, and "one component" holds on a prefix of the levels (two maxima
+    joined at a level are joined at every lower one), so each such stretch is searched by
+    bisection; above the second-largest maximum there is one component.
+    """
+
+    def one(i: int) -> bool:
+        n, _ = _labels(dm > levels[i], connectivity=8)
+        return n <= 2
+
+    i, count = 0, len(levels)
+    for j in range(len(tops), 1, -1):  # stretches with j maxima above the level
+        floor = tops[j] if j < len(tops) else -1  # levels >= it have at most j maxima
+        stretch = []
+        while i < count and levels[i] < tops[j - 1]:
+            if levels[i] >= floor and areas[i] > 0:
+                stretch.append(i)
+            i += 1
+        if not stretch or one(stretch[-1]):
+            continue
+        lo, hi = 0, len(stretch) - 1  # stretch[hi] splits; find the first that does
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if one(stretch[mid]):
+                lo = mid + 1
+            else:
+                hi = mid
+        return stretch[lo]
+    return None
 
 
 def _merge_small(labels: NDArray[np.int32], min_px: float) -> NDArray[np.int32]:
@@ -850,7 +1045,7 @@ def _finish(labels: NDArray[np.int32], spec: GridSpec, *, min_px: float = 0.0) -
     lut = np.zeros(n + 1, dtype=np.int32)
     lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
     if old.size != n or np.any(lut[1:] != np.arange(1, n + 1)):
-        labels = np.take(lut, labels)
+        labels = _relabel(labels, lut)
     res = spec.resolution_m
     x0, y0 = spec.origin_xy
     rooms = []
@@ -879,6 +1074,24 @@ def _finish(labels: NDArray[np.int32], spec: GridSpec, *, min_px: float = 0.0) -
     return RoomSegmentation(
         labels=labels, spec=spec, rooms=tuple(rooms), adjacency=tuple(adjacency)
     )
+
+
+def _relabel(labels: NDArray[np.int32], lut: NDArray[np.int32]) -> NDArray[np.int32]:
+    """``lut[labels]`` as a new int32 image (``labels`` in ``0 .. len(lut) - 1``).
+
+    With fewer than 256 labels the lookup runs on bytes (``cv2.LUT``), which avoids numpy
+    converting the whole image to 8-byte indices first: a third of the time on a floor.
+    """
+    import cv2
+
+    if lut.size <= 256:
+        table = np.zeros(256, dtype=np.uint8)
+        table[: lut.size] = lut
+        small = np.asarray(cv2.LUT(labels.astype(np.uint8), table))
+        as_int: NDArray[np.int32] = small.astype(np.int32)
+        return as_int
+    out: NDArray[np.int32] = np.take(lut, labels)
+    return out
 
 
 def _l1_distance(space: NDArray[np.bool_]) -> NDArray[np.float32]:
@@ -913,8 +1126,8 @@ def _seed_and_flood(
     import cv2
 
     f = int(round(p.seed_resolution_m / spec.resolution_m))
-    dist = _l1_distance(space)
     if f < 2:
+        dist = _l1_distance(space)
         seeds = _seeds(space, dist, spec, p)
         lab = _flood(seeds, dist, space)
         return post(lab, space, spec) if post is not None else lab
@@ -939,7 +1152,38 @@ def _seed_and_flood(
     up = cv2.resize(clab, (W * f, H * f), interpolation=cv2.INTER_NEAREST_EXACT)[:h, :w]
     np.multiply(up, space, out=lab[1:-1, 1:-1])
     todo = np.flatnonzero(space & (up == 0))
-    return _flood_padded(lab, dist, todo)
+    return _flood_padded(lab, _l1_distance_at(space, todo, 2 * f), todo)
+
+
+def _l1_distance_at(
+    space: NDArray[np.bool_], cells: NDArray[np.intp], steps: int
+) -> NDArray[np.float32]:
+    """:func:`_l1_distance` of ``space`` at the flat indices ``cells`` only.
+
+    The distance exceeds ``j`` exactly on the ``j``-fold erosion of ``space`` by a 3 × 3 cross
+    (the grid's edge counts as background): when no cell is left after at most ``steps``
+    erosions, the distances are counted from them, without the whole transform. (The cells
+    the coarse grid of :func:`_seed_and_flood` could not hold are within ``2 (f - 1)`` cells
+    of the background.)
+    """
+    import cv2
+
+    if cells.size == 0:
+        return np.zeros(0, dtype=np.float32)
+    h, w = space.shape
+    level = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    level[1:-1, 1:-1] = space
+    at = cells + 2 * (cells // w) + w + 3  # the cells in the padded grid
+    out = np.ones(cells.size, dtype=np.float32)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    for _ in range(steps):
+        level = cv2.erode(level, cross, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        inside = level.ravel()[at].view(bool)
+        if not inside.any():
+            return out
+        out += inside
+    full: NDArray[np.float32] = _l1_distance(space).ravel()[cells]
+    return full
 
 
 def _flood(
@@ -955,21 +1199,23 @@ def _flood(
     h, w = space.shape
     lab = np.zeros((h + 2, w + 2), dtype=np.int32)
     lab[1:-1, 1:-1] = seeds
-    return _flood_padded(lab, dist, np.flatnonzero(space & (seeds == 0)))
+    todo = np.flatnonzero(space & (seeds == 0))
+    return _flood_padded(lab, dist.ravel()[todo], todo)
 
 
 def _flood_padded(
     lab: NDArray[np.int32], dist: NDArray[np.float32], todo: NDArray[np.intp]
 ) -> NDArray[np.int32]:
     """:func:`_flood` on a label buffer padded by one 0 cell (filled in place; its inside is
-    returned), ``todo`` = flat indices (unpadded grid) of the cells to flood."""
+    returned), ``todo`` = flat indices (unpadded grid) of the cells to flood and ``dist``
+    their distances (same length)."""
     W = lab.shape[1]
     w = W - 2
     out: NDArray[np.int32] = lab[1:-1, 1:-1]
     if todo.size == 0:
         return out
     flat = lab.ravel()
-    key = dist.ravel()[todo].astype(np.int32)
+    key = dist.astype(np.int32)
     # A cell is kept as its index in ``lab`` minus W + 1, so that its four neighbours are the
     # same index into four views of ``lab``: no index arithmetic in the sweeps.
     idx = todo + 2 * (todo // w)
