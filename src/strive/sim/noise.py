@@ -237,20 +237,8 @@ class PixelNoise:
             self._left = self.bank_frames
         self._left -= 1
         o_n, o_u = (int(o) for o in rng.integers(0, n + 1, size=2))
-        normal, uniform = self._normal[o_n : o_n + n], self._uniform[o_u : o_u + n]
-        return normal.reshape(shape), uniform.reshape(shape)
-
-    def apply(
-        self,
-        depth: NDArray[np.float32],
-        instance_ids: NDArray[np.int32] | None,
-        *,
-        model: DepthModel,
-        dark_ids: frozenset[int] = frozenset(),
-    ) -> NDArray[np.float32]:
-        """:func:`apply_depth_noise` with this object's fields and ``rng``."""
-        return apply_depth_noise(
-            depth, instance_ids, model=model, dark_ids=dark_ids, rng=self.rng, pixel_noise=self
+        return self._normal[o_n : o_n + n].reshape(shape), self._uniform[o_u : o_u + n].reshape(
+            shape
         )
 
 

@@ -52,7 +52,7 @@ from strive.core.observation import Observation
 from strive.core.pose import Pose3D
 from strive.protocols import ACTIONS, Action
 from strive.sim.house import House
-from strive.sim.noise import NoiseConfig, PixelNoise
+from strive.sim.noise import NoiseConfig, PixelNoise, apply_depth_noise
 from strive.sim.render import Renderer
 from strive.sim.world import GroundTruthMap, ground_truth_map
 
@@ -263,9 +263,14 @@ class SimRobot:
         believed = pose
         model = self._model
         if model is not None and self._rng is not None:
-            if model.depth is not None and self._pixel_noise is not None:
-                depth = self._pixel_noise.apply(
-                    frame.depth, frame.instance_ids, model=model.depth, dark_ids=self._dark_ids
+            if model.depth is not None:
+                depth = apply_depth_noise(
+                    frame.depth,
+                    frame.instance_ids,
+                    model=model.depth,
+                    dark_ids=self._dark_ids,
+                    rng=self._rng,
+                    pixel_noise=self._pixel_noise,
                 )
             believed = Pose3D.camera_from_base(
                 self._bx, self._by, self._byaw, height_m=self.camera_height_m
