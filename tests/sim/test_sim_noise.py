@@ -14,7 +14,6 @@ from strive.sim.noise import (
     ActuationModel,
     DepthModel,
     OdometryModel,
-    PixelNoise,
     apply_depth_noise,
     noise_config,
     noise_sha256,
@@ -63,15 +62,13 @@ def test_odometry_error_is_zero_mean_and_proportional() -> None:
     assert m.measure(0.0, 0.0, 0.0, rng) == (0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize("bank_frames", [0, 4])
-def test_depth_noise_grows_with_range_and_is_quantised(bank_frames: int) -> None:
+def test_depth_noise_grows_with_range_and_is_quantised() -> None:
     model = DepthModel(edge_dropout=0.0, speckle_dropout=0.0)
     rng = np.random.default_rng(3)
-    pixels = PixelNoise(rng, bank_frames=bank_frames)
     for z in (1.0, 3.0, 4.5):
         d = np.full((200, 200), z, dtype=np.float32)
         before = d.copy()
-        out = apply_depth_noise(d, None, model=model, rng=rng, pixel_noise=pixels)
+        out = apply_depth_noise(d, None, model=model, rng=rng)
         assert np.array_equal(d, before)  # input untouched
         err = out[out > 0] - z
         assert abs(err.mean()) < 0.15 * model.sigma_m(z) + 1e-3
@@ -84,19 +81,16 @@ def test_depth_noise_grows_with_range_and_is_quantised(bank_frames: int) -> None
     assert model.sigma_m(4.0) > 10 * model.sigma_m(1.0) / 2
 
 
-@pytest.mark.parametrize("bank_frames", [0, 32])
-def test_depth_dropout_at_edges_speckle_and_dark_surfaces(bank_frames: int) -> None:
+def test_depth_dropout_at_edges_speckle_and_dark_surfaces() -> None:
     model = DepthModel()
     rng = np.random.default_rng(4)
-    pixels = PixelNoise(rng, bank_frames=bank_frames)
     d = np.full((100, 100), 2.0, dtype=np.float32)
     d[:, 50:] = 4.0  # a depth edge at column 50
     d[:10, :10] = 0.0  # missing stays missing
     ids = np.zeros((100, 100), dtype=np.int32)
     ids[60:, :40] = 7
     outs = [
-        apply_depth_noise(d, ids, model=model, dark_ids=frozenset({7}), rng=rng, pixel_noise=pixels)
-        for _ in range(200)
+        apply_depth_noise(d, ids, model=model, dark_ids=frozenset({7}), rng=rng) for _ in range(200)
     ]
     miss = np.mean([o == 0 for o in outs], axis=0)
     assert miss[:10, :10].min() == 1.0
@@ -104,54 +98,6 @@ def test_depth_dropout_at_edges_speckle_and_dark_surfaces(bank_frames: int) -> N
     assert miss[20:50, 20:40].mean() == pytest.approx(0.01, abs=0.005)
     dark = np.mean([(o[60:, :40] == 0).all() for o in outs])
     assert dark == pytest.approx(0.6, abs=0.1)
-
-
-def test_pixel_noise_banks_give_independent_fields_of_the_right_distribution() -> None:
-    shape = (120, 160)
-    rng = np.random.default_rng(5)
-    bank = PixelNoise(rng, bank_frames=8)
-    frames = [bank.fields(shape) for _ in range(24)]
-    z = np.stack([f[0] for f in frames]).astype(np.float64)
-    u = np.stack([f[1] for f in frames]).astype(np.float64)
-    assert frames[0][0].dtype == np.float32
-    assert frames[0][1].dtype == np.float32
-    assert z.mean() == pytest.approx(0.0, abs=0.01)
-    assert z.std() == pytest.approx(1.0, rel=0.01)
-    assert u.min() >= 0.0
-    assert u.max() < 1.0
-    assert u.mean() == pytest.approx(0.5, abs=0.005)
-    assert u.std() == pytest.approx(math.sqrt(1 / 12), rel=0.01)
-    # within a frame: no correlation between neighbours, nor between the two fields
-    for f in range(3):
-        zf, uf = z[f], u[f]
-        assert abs(np.corrcoef(zf[:, 1:].ravel(), zf[:, :-1].ravel())[0, 1]) < 0.03
-        assert abs(np.corrcoef(zf[1:].ravel(), zf[:-1].ravel())[0, 1]) < 0.03
-        assert abs(np.corrcoef(zf.ravel(), uf.ravel())[0, 1]) < 0.03
-    # across frames: the same pixel gets unrelated values
-    assert abs(np.corrcoef(z[0].ravel(), z[1].ravel())[0, 1]) < 0.03
-    assert not np.array_equal(z[0], z[1])
-    # the fields are read-only views of the bank; a new bank after bank_frames frames
-    with pytest.raises(ValueError, match="read-only"):
-        frames[0][0][0, 0] = 1.0
-    assert frames[0][0].base is frames[7][0].base
-    assert frames[8][0].base is not frames[7][0].base
-
-
-def test_pixel_noise_without_a_bank_draws_fresh_fields_from_the_rng() -> None:
-    shape = (30, 40)
-    z, u = PixelNoise(np.random.default_rng(6), bank_frames=0).fields(shape)
-    rng = np.random.default_rng(6)
-    assert np.array_equal(z, rng.standard_normal(shape, dtype=np.float32))
-    assert np.array_equal(u, rng.random(shape, dtype=np.float32))
-    d = np.full(shape, 2.0, dtype=np.float32)
-    a = apply_depth_noise(d, None, model=DepthModel(), rng=np.random.default_rng(7))
-    pixels = PixelNoise(np.random.default_rng(7), bank_frames=0)
-    b = apply_depth_noise(d, None, model=DepthModel(), rng=pixels.rng, pixel_noise=pixels)
-    assert np.array_equal(a, b)
-    with pytest.raises(InputError, match="bank_frames must be >= 0"):
-        PixelNoise(rng, bank_frames=-1)
-    with pytest.raises(Exception, match="bank_frames"):
-        DepthModel(bank_frames=-1)
 
 
 def _house():

@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from pydantic import Field
 
 from strive.core._model import FrozenModel
-from strive.core.checks import check_int, check_option
+from strive.core.checks import check_option
 
 __all__ = [
     "NOISE_CONFIGS",
@@ -58,7 +58,6 @@ __all__ = [
     "NoiseConfig",
     "NoiseLevel",
     "OdometryModel",
-    "PixelNoise",
     "apply_depth_noise",
     "noise_config",
     "noise_sha256",
@@ -139,14 +138,6 @@ class DepthModel(FrozenModel):
     speckle_dropout: float = Field(default=0.01, ge=0.0, le=1.0)
     dark_surface_types: tuple[str, ...] = ("Television", "Mirror", "Laptop", "Window")
     dark_surface_dropout: float = Field(default=0.6, ge=0.0, le=1.0)
-    bank_frames: int = Field(default=32, ge=0)
-    """Frames served by one bank of per-pixel random fields (0: fresh draws every frame).
-
-    The axial noise needs a standard normal and the dropouts a uniform value per pixel; drawn
-    afresh, the two 640 × 480 fields cost more than the rest of the simulated step's sensing.
-    With a bank (:class:`PixelNoise`), each frame reads both fields as windows at random
-    offsets into banks of twice the frame's size, redrawn every ``bank_frames`` frames: the
-    pixels of one frame still get independent values with the same distribution."""
 
     def sigma_m(self, z_m: float) -> float:
         """Axial standard deviation at depth ``z_m``."""
@@ -192,56 +183,6 @@ def noise_sha256() -> str:
     return h.hexdigest()
 
 
-class PixelNoise:
-    """Per-pixel N(0, 1) and U[0, 1) fields for a stream of frames (:func:`apply_depth_noise`).
-
-    With ``bank_frames`` 0 every call draws two fresh fields from ``rng``. Otherwise the fields
-    are windows, at offsets drawn from ``rng``, into a normal and a uniform bank of twice the
-    frame's size that are redrawn every ``bank_frames`` calls (and when the frame size
-    changes). Within one frame the values are independent draws of the right distribution;
-    two frames of one bank see shifted copies of each other's values, at offsets no
-    consumer of the frames can predict. The windows are read-only views.
-
-    Parameters
-    ----------
-    rng : numpy.random.Generator
-    bank_frames : int
-        Frames served by one bank (0: no bank).
-
-    Examples
-    --------
-    >>> noise = PixelNoise(np.random.default_rng(0), bank_frames=8)
-    >>> z, u = noise.fields((480, 640))
-    >>> z.shape, u.dtype.name, bool(0.0 <= u.min() and u.max() < 1.0)
-    ((480, 640), 'float32', True)
-    """
-
-    def __init__(self, rng: np.random.Generator, *, bank_frames: int) -> None:
-        self.rng = rng
-        self.bank_frames = check_int(bank_frames, "bank_frames", minimum=0)
-        self._normal = np.zeros(0, dtype=np.float32)
-        self._uniform = np.zeros(0, dtype=np.float32)
-        self._left = 0
-
-    def fields(self, shape: tuple[int, ...]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        """``(normal, uniform)`` fields of ``shape`` for the next frame (float32)."""
-        rng = self.rng
-        if self.bank_frames == 0:
-            return rng.standard_normal(shape, dtype=np.float32), rng.random(shape, dtype=np.float32)
-        n = math.prod(shape)
-        if self._left == 0 or len(self._normal) != 2 * n:
-            self._normal = rng.standard_normal(2 * n, dtype=np.float32)
-            self._uniform = rng.random(2 * n, dtype=np.float32)
-            self._normal.flags.writeable = False
-            self._uniform.flags.writeable = False
-            self._left = self.bank_frames
-        self._left -= 1
-        o_n, o_u = (int(o) for o in rng.integers(0, n + 1, size=2))
-        return self._normal[o_n : o_n + n].reshape(shape), self._uniform[o_u : o_u + n].reshape(
-            shape
-        )
-
-
 def apply_depth_noise(
     depth: NDArray[np.float32],
     instance_ids: NDArray[np.int32] | None,
@@ -249,7 +190,6 @@ def apply_depth_noise(
     model: DepthModel,
     dark_ids: frozenset[int] = frozenset(),
     rng: np.random.Generator,
-    pixel_noise: PixelNoise | None = None,
 ) -> NDArray[np.float32]:
     """A noisy copy of ``depth`` (0 stays 0 = missing); the input is not modified.
 
@@ -264,11 +204,6 @@ def apply_depth_noise(
     dark_ids : frozenset of int
         Instance ids of dark or specular surfaces.
     rng : numpy.random.Generator
-        Source of the per-surface dropouts, and of the per-pixel fields without
-        ``pixel_noise``.
-    pixel_noise : PixelNoise, optional
-        Source of the per-pixel normal and uniform fields (a simulated camera keeps one, see
-        ``DepthModel.bank_frames``); without it both are drawn afresh from ``rng``.
 
     Returns
     -------
@@ -280,12 +215,8 @@ def apply_depth_noise(
     np.square(sigma, out=sigma)
     sigma *= np.float32(model.sigma_b_per_m)
     sigma += np.float32(model.sigma_a_m)
-    if pixel_noise is None:
-        normal, u = PixelNoise(rng, bank_frames=0).fields(d.shape)
-    else:
-        normal, u = pixel_noise.fields(d.shape)
-    out = sigma
-    out *= normal
+    out = rng.standard_normal(d.shape, dtype=np.float32)
+    out *= sigma
     out += d
     if model.quantisation_per_m > 0 or model.quantum_m > 0:
         # step = max(quantum, c · d²); out = rint(out / step) · step
@@ -298,7 +229,8 @@ def apply_depth_noise(
         out *= step
     drop = d <= 0
     drop |= out <= 0
-    # one uniform value per pixel serves both dropouts: [0, speckle) and [1 − edge, 1)
+    # one uniform draw per pixel serves both dropouts: [0, speckle) and [1 − edge, 1)
+    u = rng.random(d.shape, dtype=np.float32)
     if model.speckle_dropout > 0:
         drop |= u < np.float32(model.speckle_dropout)
     if model.edge_dropout > 0:

@@ -52,7 +52,7 @@ from strive.core.observation import Observation
 from strive.core.pose import Pose3D
 from strive.protocols import ACTIONS, Action
 from strive.sim.house import House
-from strive.sim.noise import NoiseConfig, PixelNoise, apply_depth_noise
+from strive.sim.noise import NoiseConfig, apply_depth_noise
 from strive.sim.render import Renderer
 from strive.sim.world import GroundTruthMap, ground_truth_map
 
@@ -204,12 +204,6 @@ class SimRobot:
         self._bx, self._by, self._byaw = self._truth.x, self._truth.y, yaw
         dark = self._model.depth.dark_surface_types if self._model and self._model.depth else ()
         self._dark_ids = frozenset(o.instance_id for o in house.objects if o.object_type in dark)
-        depth_model = self._model.depth if self._model is not None else None
-        self._pixel_noise = (
-            PixelNoise(rng, bank_frames=depth_model.bank_frames)
-            if depth_model is not None and rng is not None
-            else None
-        )
 
     @classmethod
     def from_episode(cls, house: House, episode: Episode, **kwargs: Any) -> SimRobot:
@@ -270,7 +264,6 @@ class SimRobot:
                     model=model.depth,
                     dark_ids=self._dark_ids,
                     rng=self._rng,
-                    pixel_noise=self._pixel_noise,
                 )
             believed = Pose3D.camera_from_base(
                 self._bx, self._by, self._byaw, height_m=self.camera_height_m
