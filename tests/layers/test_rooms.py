@@ -297,6 +297,29 @@ def test_frontier_share_threshold() -> None:
         classify_frontier(mixed, labels[:5], spec)
 
 
+def test_the_layer_classifies_frontiers_as_the_function_does_on_each_segmentation() -> None:
+    labels, blocked, spec = _room_with_shadow()
+    seg = segment_occupancy(blocked, labels > 0, spec)
+    layer = RoomLayer()
+    shadow = [[0.25 + 0.1 * c, 1.65] for c in range(2, 8)]
+    edge = [[2.15, 0.35 + 0.1 * r] for r in range(5, 20)]
+    mixed = shadow + edge[:4]
+    for grow in (False, True):
+        if grow:  # a new segmentation: the layer's room masks must follow it
+            labels = labels.copy()
+            labels[2:28, 22:28] = 1
+            seg = segment_occupancy(blocked, labels > 0, spec)
+        adopted = layer.update_segmentation(seg, blocked=blocked)
+        for pts in (shadow, edge, mixed, np.empty((0, 2))):
+            for share in (0.5, 0.6):
+                want = classify_frontier(
+                    pts, adopted.labels, spec, blocked=blocked, inner_share=share
+                )
+                assert layer.classify_frontier(pts, inner_share=share) == want
+    with pytest.raises(InputError, match="inner_share must be in"):
+        layer.classify_frontier(mixed, inner_share=1.5)
+
+
 # --------------------------------------------------------------------------- stable ids
 
 

@@ -1634,6 +1634,9 @@ def segment_map_arrays(
 
 # --------------------------------------------------------------------------- frontiers
 
+_FRONTIER_MARGIN_M = 0.1
+_FRONTIER_HOLE_M2 = 1.5
+
 
 def classify_frontier(
     points_xy: ArrayLike,
@@ -1642,8 +1645,8 @@ def classify_frontier(
     *,
     blocked: ArrayLike | None = None,
     inner_share: float = 0.6,
-    margin_m: float = 0.1,
-    max_hole_area_m2: float = 1.5,
+    margin_m: float = _FRONTIER_MARGIN_M,
+    max_hole_area_m2: float = _FRONTIER_HOLE_M2,
 ) -> FrontierKind:
     """Whether a frontier cluster is *true* (room boundary) or *inner* (occlusion inside a room).
 
@@ -1688,10 +1691,7 @@ def classify_frontier(
     >>> classify_frontier([[0.25, 0.95], [0.25, 1.05]], lab, spec)   # at the room's edge
     'true'
     """
-    pts = check_array(points_xy, "points_xy", ndim=2, dtype=np.float64, finite=True)
-    if pts.shape[1] != 2:
-        raise InputError(f"points_xy must have shape (N, 2); got shape {pts.shape}")
-    share = check_in_range(inner_share, "inner_share", 0.0, 1.0)
+    pts, share = _frontier_args(points_xy, inner_share)
     margin = check_positive(margin_m, "margin_m", allow_zero=True)
     check_positive(max_hole_area_m2, "max_hole_area_m2", allow_zero=True)
     lab = check_array(labels, "labels", shape=spec.shape)
@@ -1702,7 +1702,22 @@ def classify_frontier(
     )
     if pts.shape[0] == 0:
         return "true"
-    inside = _inside_mask(lab > 0, blk, spec, margin, max_hole_area_m2)
+    return _frontier_kind(
+        pts, _inside_mask(lab > 0, blk, spec, margin, max_hole_area_m2), spec, share
+    )
+
+
+def _frontier_args(points_xy: ArrayLike, inner_share: float) -> tuple[NDArray[np.float64], float]:
+    pts = check_array(points_xy, "points_xy", ndim=2, dtype=np.float64, finite=True)
+    if pts.shape[1] != 2:
+        raise InputError(f"points_xy must have shape (N, 2); got shape {pts.shape}")
+    return pts, check_in_range(inner_share, "inner_share", 0.0, 1.0)
+
+
+def _frontier_kind(
+    pts: NDArray[np.float64], inside: NDArray[np.bool_], spec: GridSpec, share: float
+) -> FrontierKind:
+    """``'inner'`` when more than ``share`` of the cells of ``pts`` are ``inside``."""
     cells = world_to_cell(pts, spec)
     ok = cells_in_bounds(cells, spec)
     hits = np.zeros(len(cells), dtype=bool)
@@ -1830,6 +1845,7 @@ class RoomLayer:
         self._params = _params(params)
         self._seg: RoomSegmentation | None = None
         self._blocked: NDArray[np.bool_] | None = None
+        self._inside: NDArray[np.bool_] | None = None
         self._next_id = 1
 
     @property
@@ -1899,6 +1915,7 @@ class RoomLayer:
             )
         )
         self._seg = RoomSegmentation(labels=labels, spec=seg.spec, rooms=rooms, adjacency=adjacency)
+        self._inside = None  # classify_frontier's room masks, built on first use
         return self._seg
 
     def _require(self) -> RoomSegmentation:
@@ -1986,8 +2003,15 @@ class RoomLayer:
         return tuple(nodes), tuple(edges)
 
     def classify_frontier(self, points_xy: ArrayLike, *, inner_share: float = 0.6) -> FrontierKind:
-        """Classify a frontier cluster on the current segmentation (see :func:`classify_frontier`)."""
+        """Classify a frontier cluster on the current segmentation (see :func:`classify_frontier`,
+        default margin and pocket size; the room masks are built once per segmentation)."""
         seg = self._require()
-        return classify_frontier(
-            points_xy, seg.labels, seg.spec, blocked=self._blocked, inner_share=inner_share
-        )
+        pts, share = _frontier_args(points_xy, inner_share)
+        if pts.shape[0] == 0:
+            return "true"
+        if self._inside is None:
+            blk = np.zeros(seg.spec.shape, bool) if self._blocked is None else self._blocked
+            self._inside = _inside_mask(
+                seg.labels > 0, blk, seg.spec, _FRONTIER_MARGIN_M, _FRONTIER_HOLE_M2
+            )
+        return _frontier_kind(pts, self._inside, seg.spec, share)
