@@ -3,8 +3,8 @@
 Usage::
 
     python scripts/make_results.py EVAL_DIR --bench BENCH.json [--change LABEL=DIR ...]
-        [--picture-episode I] [--wall "12 min 3 s"] [--bench-note TEXT] [--command TEXT]
-        [--out docs/results.md]
+        [--keep-changes PAGE] [--picture-episode I] [--wall "12 min 3 s"]
+        [--bench-note TEXT] [--command TEXT] [--out docs/results.md]
 
 It reads ``EVAL_DIR/summary.json``, ``EVAL_DIR/settings.json`` and ``EVAL_DIR/episodes.jsonl``
 and writes the page: per-policy SR/SPL/SoftSPL/DTG/tokens with 95 % intervals, the paired
@@ -12,7 +12,9 @@ tests, the ablations, room decisions per episode, per-category success, the issu
 the component benchmarks of ``BENCH.json`` and a picture of every policy's path on episode
 ``I`` (rerun here, ``docs/images/results-paths.png``). Each ``--change LABEL=DIR`` names an
 eval folder of the development runs (same episodes, one per step of the work); their STRIVE
-and frontier rows make the table of what changed. The prose around the tables is in this
+and frontier rows make the table of what changed; ``--keep-changes PAGE`` instead carries
+that table over from an earlier page, and only when this run's policy rows equal the page's
+(all but the seconds), i.e. when the run reproduces it. The prose around the tables is in this
 script; every number comes from the folders.
 """
 
@@ -223,9 +225,16 @@ def _targets(rows: dict[str, Any], paired: dict[str, Any], bench: dict[str, Any]
     ep = bench.get("episode", {})
     sec = ep.get("seconds_per_500_steps")
     if sec is not None:
+        per_ep = ep.get("seconds_per_episode")
+        also = (
+            f"; a whole episode, which stops at its target, {float(per_ep):.1f} s "
+            "(`seconds_per_episode`)"
+            if per_ep is not None
+            else ""
+        )
         out.append(
             f"| 500-step episode ≤ 15 s on one core | {float(sec):.1f} s "
-            "(`seconds_per_500_steps` of the bench run) | "
+            f"(`seconds_per_500_steps` of the bench run{also}) | "
             f"{yes(float(sec) <= 15)} |"
         )
     return out
@@ -415,11 +424,46 @@ def _paths_picture(eval_dir: Path, index: int, names: list[str], path: Path) -> 
     return "; ".join(lines)
 
 
+def _kept_changes(page: Path, rows: dict[str, Any]) -> list[str]:
+    """The "What changed and why" section of an earlier ``page``, when its policy table equals
+    the one of ``rows`` (the run reproduces the page); otherwise an error."""
+    text = page.read_text()
+
+    def cells(line: str) -> str:  # a table row without its last column (seconds per episode)
+        return line.rstrip().rstrip("|").rsplit("|", 1)[0]
+
+    ours = [cells(line) for line in _policy_table(rows)]
+    theirs = {cells(line) for line in text.splitlines() if line.startswith("|")}
+    if not all(row in theirs for row in ours):
+        raise SystemExit(f"{page}: its policy table differs from this run's: not carried over")
+    head = "## What changed and why"
+    if head not in text:
+        raise SystemExit(f"{page}: has no section {head!r}")
+    section = text.split(head, 1)[1].split("\n## ", 1)[0].strip("\n")
+    return [
+        head,
+        "",
+        "(Carried over from the page this run reproduces, whose development folders are not "
+        "kept: this run's policy table is the same, row for row, but for the seconds.)",
+        "",
+        *section.splitlines(),
+        "",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("eval_dir", type=Path)
     ap.add_argument("--bench", type=Path, required=True)
     ap.add_argument("--change", action="append", default=[], metavar="LABEL=DIR")
+    ap.add_argument(
+        "--keep-changes",
+        type=Path,
+        default=None,
+        metavar="PAGE",
+        help="without --change: carry the table of what changed over from an earlier page "
+        "(its folders are not kept) when this run reproduces that page's policy rows",
+    )
     ap.add_argument("--picture-episode", type=int, default=None)
     ap.add_argument("--wall", default="?", help="wall time of the eval run, as text")
     ap.add_argument("--command", default="", help="the eval command, as run")
@@ -478,6 +522,8 @@ def main(argv: list[str] | None = None) -> int:
         shutil.copyfile(png, ROOT / "docs" / "images" / "results-summary.png")
         md += ["![The run's summary plot](images/results-summary.png)", ""]
     md += ["## What the numbers say", "", *_reading(rows, recs), ""]
+    kept = _kept_changes(args.keep_changes, rows) if args.keep_changes and not changes else []
+    md += kept
     if changes:
         md += [
             "## What changed and why",

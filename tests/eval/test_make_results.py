@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 from types import ModuleType
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -84,3 +86,20 @@ def test_the_page_has_the_tables_and_judges_the_targets(tmp_path: Path) -> None:
     assert "| `strive-no_penalty` lowers SPL or SR | SR 100.0 %, SPL 50.0 % | **no** |" in page
     assert "| 500-step episode ≤ 15 s on one core | 9.5 s" in page
     assert "| 1 | bed | " in page  # room decisions per episode
+    # the table of what changed is carried over only from a page this run reproduces
+    earlier = tmp_path / "earlier.md"
+    history = "## What changed and why\n\n| step | what |\n|---|---|\n| one | a rule |\n"
+    earlier.write_text(
+        page.replace("## Room decisions per episode", history + "\n## Room decisions per episode")
+    )
+    again = tmp_path / "again.md"
+    args = [str(run), "--bench", str(bench), "--out", str(again), "--keep-changes", str(earlier)]
+    assert _script().main(args) == 0
+    kept = again.read_text()
+    assert "| one | a rule |" in kept
+    assert "Carried over from the page this run reproduces" in kept
+    assert kept.index("## What changed and why") < kept.index("## Room decisions per episode")
+    summary["policies"]["strive"]["spl"] = 0.4  # type: ignore[index]
+    (run / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(SystemExit, match="policy table differs"):
+        _script().main(args)
