@@ -89,11 +89,9 @@ class Detection:
         object.__setattr__(self, "confidence", float(conf))
         empty = f"mask must contain at least one pixel; label {self.label!r} has none"
         if self.box_xyxy is None:
-            rows = np.flatnonzero(mask.any(axis=1))
-            if rows.size == 0:
+            box = Detection.box_of(mask)
+            if box is None:
                 raise InputError(empty)
-            cols = np.flatnonzero(mask.any(axis=0))
-            box = (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
             object.__setattr__(self, "box_xyxy", box)
         else:
             b = tuple(int(v) for v in self.box_xyxy)
@@ -105,6 +103,24 @@ class Detection:
             if not (mask[max(b[1], 0) : b[3], max(b[0], 0) : b[2]].any() or mask.any()):
                 raise InputError(empty)
             object.__setattr__(self, "box_xyxy", b)
+
+    @staticmethod
+    def box_of(
+        mask: NDArray[np.bool_], row0: int = 0, col0: int = 0
+    ) -> tuple[int, int, int, int] | None:
+        """The ``box_xyxy`` of ``mask``'s pixels (None without any), for a mask whose first row
+        and column are row ``row0`` and column ``col0`` of the frame (a crop of a larger mask).
+
+        >>> m = np.zeros((4, 5), dtype=bool); m[1:3, 2] = True
+        >>> Detection.box_of(m), Detection.box_of(m, 10, 20)
+        ((2, 1, 3, 3), (22, 11, 23, 13))
+        """
+        rows = np.flatnonzero(mask.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(mask.any(axis=0))
+        r, c = int(row0), int(col0)
+        return (c + int(cols[0]), r + int(rows[0]), c + int(cols[-1]) + 1, r + int(rows[-1]) + 1)
 
     @property
     def area_px(self) -> int:

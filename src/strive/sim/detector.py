@@ -187,16 +187,6 @@ _THOR_TYPES = [
 SIM_VOCABULARY: tuple[str, ...] = tuple(sorted({label_for_type(t) for t in _THOR_TYPES}))
 
 
-def _tight_box(sub: NDArray[Any], r0: int, c0: int) -> tuple[int, int, int, int] | None:
-    """``(u_min, v_min, u_max, v_max)`` of the pixels of ``sub`` placed at row ``r0``, column
-    ``c0`` of the frame (None without pixels): the box :class:`Detection` would compute."""
-    rows = np.flatnonzero(sub.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(sub.any(axis=0))
-    return (c0 + int(cols[0]), r0 + int(rows[0]), c0 + int(cols[-1]) + 1, r0 + int(rows[-1]) + 1)
-
-
 class _Detection(FrozenModel):
     p_max: float = Field(gt=0.0, le=1.0)
     distance_half_m: float = Field(gt=0.0)
@@ -456,7 +446,7 @@ class SimDetector:
                 continue
             mask = np.zeros((h, w), dtype=bool)
             mask[sl] = sub
-            box = _tight_box(sub, sl[0].start, sl[1].start)
+            box = Detection.box_of(sub, sl[0].start, sl[1].start)
             out.append(Detection(mask=mask, label=label, confidence=1.0, box_xyxy=box))
         out.sort(key=lambda d: -d.confidence)
         return out
@@ -587,7 +577,7 @@ class SimDetector:
         if win.mean() < 0.5:
             return None
         mask[r0 : r0 + bh, c0 : c0 + bw] = win
-        return mask, int(np.count_nonzero(win)), _tight_box(win, r0, c0)
+        return mask, int(np.count_nonzero(win)), Detection.box_of(win, r0, c0)
 
     def _bleed(
         self, ids: NDArray[np.int32], k: int, sl: tuple[slice, ...], rng: np.random.Generator
@@ -616,4 +606,4 @@ class SimDetector:
                 cv2.circle(sub, (int(cc[i]), int(rr[i])), radius, 1, thickness=-1)
         mask = np.zeros((h, w), dtype=bool)
         mask[r0:r1, c0:c1] = sub.astype(bool)
-        return mask, int(np.count_nonzero(sub)), _tight_box(sub, r0, c0)
+        return mask, int(np.count_nonzero(sub)), Detection.box_of(sub, r0, c0)
