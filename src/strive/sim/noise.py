@@ -223,7 +223,8 @@ def apply_depth_noise(
         step = np.square(d)
         step *= np.float32(model.quantisation_per_m)
         np.maximum(step, np.float32(model.quantum_m), out=step)
-        np.maximum(step, np.float32(1e-6), out=step)
+        if model.quantum_m < 1e-6:  # else the quantum already keeps the step >= 1e-6
+            np.maximum(step, np.float32(1e-6), out=step)
         out /= step
         np.rint(out, out=out)
         out *= step

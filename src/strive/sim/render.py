@@ -733,8 +733,10 @@ class Renderer:
         )
         ids = np.take(table_id, winner)
         valid = (depth >= self.depth_min_m) & (depth <= self.depth_max_m)
-        depth_out = np.where(valid, depth, np.float32(0.0))
-        return RenderedFrame(rgb=rgb, depth=depth_out, instance_ids=ids)
+        # ``depth`` is this frame's own copy of the key words: out-of-range pixels are zeroed
+        # in place
+        np.copyto(depth, np.float32(0.0), where=np.logical_not(valid, out=valid))
+        return RenderedFrame(rgb=rgb, depth=depth, instance_ids=ids)
 
     def _floor_image(
         self, camera2world: Pose3D, cam: CameraIntrinsics, first_row: int
