@@ -3,7 +3,7 @@
 Usage::
 
     python scripts/make_results.py EVAL_DIR --bench BENCH.json [--change LABEL=DIR ...]
-        [--keep-changes PAGE] [--picture-episode I] [--wall "12 min 3 s"]
+        [--keep-changes PAGE] [--prefix N ...] [--picture-episode I] [--wall "12 min 3 s"]
         [--bench-note TEXT] [--command TEXT] [--out docs/results.md]
 
 It reads ``EVAL_DIR/summary.json``, ``EVAL_DIR/settings.json`` and ``EVAL_DIR/episodes.jsonl``
@@ -129,6 +129,55 @@ def _category_table(recs: list[dict[str, Any]], names: list[str]) -> list[str]:
     for cat in sorted(by_cat):
         cells = [f"{sum(v)}/{len(v)}" if (v := by_cat[cat].get(n, [])) else "–" for n in names]
         out.append(f"| {cat} | " + " | ".join(cells) + " |")
+    return out
+
+
+def _prefix_table(recs: list[dict[str, Any]], names: list[str], sizes: list[int]) -> list[str]:
+    """The headline figures on the first N episodes of the run, for each N of ``sizes`` and all.
+
+    The seeded draw (``make_episode_specs``) gives a longer run the shorter run's episodes
+    first, so each column is what a run with ``--episodes N`` would have reported.
+    """
+    from strive.eval.metrics import aggregate, bootstrap_ci, median
+    from strive.eval.runner import paired_statistics
+
+    total = 1 + max(int(r["index"]) for r in recs)
+    cols = sorted({n for n in sizes if 0 < n < total} | {total})
+    head = "| figure | " + " | ".join(f"first {n}" for n in cols) + " |"
+    out = [head, "|---|" + "---|" * len(cols)]
+
+    def subset(n: int) -> list[dict[str, Any]]:
+        return [r for r in recs if int(r["index"]) < n]
+
+    cells: dict[str, list[str]] = {}
+    for n in cols:
+        part = subset(n)
+        for name in names:
+            rows = [r for r in part if r["policy"] == name]
+            if not rows:
+                continue
+            m = aggregate(rows)
+            ci = bootstrap_ci([float(r["spl"]) for r in rows], seed=0)
+            cells.setdefault(f"`{name}` SR", []).append(_pct(float(m["success_rate"])))
+            cells.setdefault(f"`{name}` SPL [95 % CI]", []).append(
+                f"{_pct(float(m['spl']))} {_ci(ci)}"
+            )
+        for pair, st in paired_statistics(part, names, seed=0).items():
+            if not pair.startswith("strive-vs-"):
+                continue
+            lo, hi = st["spl_diff_ci"]
+            cells.setdefault(f"`{pair}` SPL diff [95 % CI], McNemar p", []).append(
+                f"{100 * st['spl_diff']:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}], "
+                f"{st['mcnemar_p']:.2g}"
+            )
+        dec = [float(r["room_decisions"]) for r in part if r["policy"] == "strive"]
+        if dec:
+            cells.setdefault("`strive` room decisions / ep (median)", []).append(
+                f"{median(dec):.1f}"
+            )
+    for key, vals in cells.items():
+        if len(vals) == len(cols):
+            out.append(f"| {key} | " + " | ".join(vals) + " |")
     return out
 
 
@@ -424,27 +473,64 @@ def _paths_picture(eval_dir: Path, index: int, names: list[str], path: Path) -> 
     return "; ".join(lines)
 
 
-def _kept_changes(page: Path, rows: dict[str, Any]) -> list[str]:
-    """The "What changed and why" section of an earlier ``page``, when its policy table equals
-    the one of ``rows`` (the run reproduces the page); otherwise an error."""
-    text = page.read_text()
+def _page_reproduced(text: str, rows: dict[str, Any], recs: list[dict[str, Any]]) -> str | None:
+    """How this run reproduces an earlier page's policy table, or None when it does not.
+
+    Either every row equals the page's but for the seconds, or (a longer run) the run's first
+    N episodes, N the page's episode count, give the page's SR and SPL for every policy and
+    every row of the page's per-episode room-decision table.
+    """
 
     def cells(line: str) -> str:  # a table row without its last column (seconds per episode)
         return line.rstrip().rstrip("|").rsplit("|", 1)[0]
 
-    ours = [cells(line) for line in _policy_table(rows)]
-    theirs = {cells(line) for line in text.splitlines() if line.startswith("|")}
-    if not all(row in theirs for row in ours):
+    lines = [line for line in text.splitlines() if line.startswith("|")]
+    theirs = {cells(line) for line in lines}
+    if all(cells(row) in theirs for row in _policy_table(rows)):
+        return "this run's policy table is the same, row for row, but for the seconds"
+    from strive.eval.metrics import aggregate
+
+    table = text.split("## Policies and ablations", 1)[-1].split("\n## ", 1)[0]
+    page_rows = {}
+    for line in table.splitlines():
+        parts = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(parts) > 5 and parts[0].startswith("`"):
+            page_rows[parts[0].strip("`")] = (int(parts[1]), parts[2], parts[4])
+    if not page_rows or set(page_rows) != set(rows):
+        return None
+    n = next(iter(page_rows.values()))[0]
+    for name, (_, sr, spl) in page_rows.items():
+        m = aggregate(r for r in recs if r["policy"] == name and int(r["index"]) < n)
+        if (_pct(float(m["success_rate"])), _pct(float(m["spl"]))) != (sr, spl):
+            return None
+    ours = set(_room_decisions([r for r in recs if int(r["index"]) < n]))
+    section = text.split("## Room decisions per episode", 1)[-1].split("\n## ", 1)[0]
+    if not all(line in ours for line in section.splitlines() if line.startswith("| ")):
+        return None
+    return (
+        f"this run's first {n} episodes are that page's episodes, and they give its SR and SPL "
+        "for every policy and its room decisions and outcomes episode by episode"
+    )
+
+
+def _kept_changes(page: Path, rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
+    """The "What changed and why" section of an earlier ``page``, when this run reproduces
+    it (:func:`_page_reproduced`); otherwise an error."""
+    text = page.read_text()
+    how = _page_reproduced(text, rows, recs)
+    if how is None:
         raise SystemExit(f"{page}: its policy table differs from this run's: not carried over")
     head = "## What changed and why"
     if head not in text:
         raise SystemExit(f"{page}: has no section {head!r}")
     section = text.split(head, 1)[1].split("\n## ", 1)[0].strip("\n")
+    if section.startswith("(Carried over"):
+        section = section.split("\n", 1)[1].lstrip("\n")
     return [
         head,
         "",
         "(Carried over from the page this run reproduces, whose development folders are not "
-        "kept: this run's policy table is the same, row for row, but for the seconds.)",
+        f"kept: {how}.)",
         "",
         *section.splitlines(),
         "",
@@ -463,6 +549,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="PAGE",
         help="without --change: carry the table of what changed over from an earlier page "
         "(its folders are not kept) when this run reproduces that page's policy rows",
+    )
+    ap.add_argument(
+        "--prefix",
+        type=int,
+        action="append",
+        default=[],
+        metavar="N",
+        help="also report the headline figures on the run's first N episodes (repeatable)",
     )
     ap.add_argument("--picture-episode", type=int, default=None)
     ap.add_argument("--wall", default="?", help="wall time of the eval run, as text")
@@ -522,7 +616,18 @@ def main(argv: list[str] | None = None) -> int:
         shutil.copyfile(png, ROOT / "docs" / "images" / "results-summary.png")
         md += ["![The run's summary plot](images/results-summary.png)", ""]
     md += ["## What the numbers say", "", *_reading(rows, recs), ""]
-    kept = _kept_changes(args.keep_changes, rows) if args.keep_changes and not changes else []
+    if args.prefix:
+        md += [
+            "## How the figures move with the number of episodes",
+            "",
+            "The same run read on its first N episodes (the seeded draw puts a shorter run's "
+            "episodes first, so each column is what `--episodes N` reports; paired differences "
+            "in percentage points, intervals from the same 10,000-resample bootstrap):",
+            "",
+            *_prefix_table(recs, names, args.prefix),
+            "",
+        ]
+    kept = _kept_changes(args.keep_changes, rows, recs) if args.keep_changes and not changes else []
     md += kept
     if changes:
         md += [
