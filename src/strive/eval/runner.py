@@ -898,19 +898,40 @@ def _plot(summary: dict[str, Any], path: Path) -> None:
         logger.warning('no summary plot: install matplotlib (pip install "strive[plot]")')
         return
     names = list(summary["policies"])
-    metrics = ["success_rate", "spl", "soft_spl"]
-    fig, ax = plt.subplots(figsize=(6, 3.2), dpi=120)
+    # (field, legend, field of its 95 % interval)
+    metrics = [
+        ("success_rate", "success rate", "success_rate_ci"),
+        ("spl", "SPL", "spl_ci"),
+        ("soft_spl", "SoftSPL", None),
+    ]
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
     width = 0.8 / len(metrics)
-    for k, m in enumerate(metrics):
-        vals = [summary["policies"][n][m] for n in names]
-        ax.bar(np.arange(len(names)) + k * width, vals, width, label=m)
+    for k, (m, label, ci_key) in enumerate(metrics):
+        rows = [summary["policies"][n] for n in names]
+        vals = np.array([r[m] for r in rows], dtype=float)
+        err = None
+        if ci_key is not None and all(ci_key in r for r in rows):
+            ci = np.array([r[ci_key] for r in rows], dtype=float)
+            err = np.clip(np.stack([vals - ci[:, 0], ci[:, 1] - vals]), 0.0, None)
+        ax.bar(
+            np.arange(len(names)) + k * width,
+            vals,
+            width,
+            label=label + (" (95 % CI)" if err is not None else ""),
+            yerr=err,
+            capsize=2,
+            error_kw={"elinewidth": 0.8},
+        )
     ax.set_xticks(np.arange(len(names)) + width)
-    ax.set_xticklabels(names, rotation=20, fontsize=7)
+    ax.set_xticklabels(names, rotation=20, fontsize=7, ha="right")
     ax.set_ylim(0, 1)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(
+    ax.grid(axis="y", alpha=0.3)
+    # above the axes, so that no bar hides behind it
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize=8, frameon=False)
+    fig.suptitle(
         f"{summary['config']['episodes']} {summary['config']['difficulty']} episodes, "
-        f"noise {summary['config']['noise']}, detector {summary['config']['detector']}"
+        f"noise {summary['config']['noise']}, detector {summary['config']['detector']}",
+        fontsize=10,
     )
     fig.tight_layout()
     tmp = path.with_suffix(".tmp.png")
