@@ -343,7 +343,7 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
             out.append(
                 f"* **`{name}` lowers SPL by {100 * (st['spl'] - m['spl']):.1f} pp only**, "
                 "with the same success rate: on these episodes that part makes no difference "
-                "that 16 episodes can show."
+                f"that {len(abl)} episodes can show."
             )
             continue
         if m["spl"] < st["spl"] or m["success_rate"] < st["success_rate"]:
@@ -359,6 +359,11 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
             f"* **`{name}` did not lower SPL or SR here**: it ended identically to `strive` in "
             f"{same} of {len(abl)} episodes."
         )
+        if name == "strive-no_room_selection":
+            line += (
+                " The episodes where they differ most are traced in "
+                "[the policy page](policy.md#where-room-selection-does-not-pay-measured)."
+            )
         if name == "strive-no_verification":
             rejected = sum(int(r.get("rejected_objects", 0)) for r in s_recs)
             with_rej = sum(1 for r in s_recs if r.get("rejected_objects", 0))
