@@ -255,3 +255,28 @@ def test_malformed_scene_json_is_a_vlm_error(reasoner: OfflineReasoner) -> None:
     bad = VLMRequest(system="?", user='Find the bed.\n{"rooms":[{"state":0}]}', purpose="next_room")
     with pytest.raises(VLMResponseError, match="malformed next_room request JSON"):
         reasoner.complete(bad)
+
+
+def test_confidence_evidence_keeps_one_weak_label_from_deciding_a_room() -> None:
+    # room 0 at 2 m, with one weak "toilet" detection; room 1 at 6 m, nothing seen
+    g = SceneGraph(
+        objects=(ObjectNode(id=0, label="toilet", confidence=0.3, position=(2, 0, 0)),),
+        viewpoints=(
+            ViewpointNode(id=0, position=(2, 0, 0)),
+            ViewpointNode(id=1, position=(6, 0, 0)),
+        ),
+        rooms=(RoomNode(id=0), RoomNode(id=1)),
+        object_viewpoint_edges=(ObjectViewpointEdge(object_id=0, viewpoint_id=0),),
+        room_viewpoint_edges=(
+            RoomViewpointEdge(room_id=0, viewpoint_id=0),
+            RoomViewpointEdge(room_id=1, viewpoint_id=1),
+        ),
+    )
+    ctx = PromptContext(target="bed", position=(0, 0, 0))
+    req = next_room_request(g, ctx, room_distances={0: 2.0, 1: 6.0})
+    by_labels = OfflineReasoner().complete(req).parsed
+    by_conf = OfflineReasoner(evidence="confidence").complete(req).parsed
+    assert by_labels["final_answer"] == 1  # the toilet makes room 0 a bathroom
+    assert by_conf["final_answer"] == 0  # at confidence 0.3 it does not: the nearer room
+    with pytest.raises(ValueError, match="evidence"):
+        OfflineReasoner(evidence="votes")  # type: ignore[arg-type]

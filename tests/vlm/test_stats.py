@@ -105,3 +105,30 @@ def test_lookups_fold_synonyms(stats: CooccurrenceStats) -> None:
     assert stats.target_probability("Couch", ["TV stand"]) == stats.target_probability(
         "sofa", ["tv stand"]
     )
+
+
+_SOME_LABELS = ["fridge", "toilet", "faucet", "bed", "sofa", "dresser", "sink", "picture", "plant"]
+
+
+@given(
+    st.lists(st.sampled_from(_SOME_LABELS), max_size=6),
+    st.sampled_from(TARGETS),
+)
+def test_unit_weights_give_the_unweighted_posterior(labels: list[str], target: str) -> None:
+    s = CooccurrenceStats.load()
+    ones = [1.0] * len(labels)
+    assert s.room_type_posterior(labels, ones) == s.room_type_posterior(labels)
+    assert s.target_probability(target, labels, ones) == s.target_probability(target, labels)
+
+
+def test_a_weak_label_moves_the_posterior_less(stats: CooccurrenceStats) -> None:
+    prior = stats.room_type_posterior([])["Bathroom"]
+    shares = [stats.room_type_posterior(["faucet"], [w])["Bathroom"] for w in (0.0, 0.3, 1.0)]
+    assert shares[0] == pytest.approx(prior)
+    assert prior < shares[1] < shares[2]
+    # a label seen twice counts with its larger weight, once
+    assert stats.room_type_posterior(["faucet", "faucet"], [0.3, 0.6]) == pytest.approx(
+        stats.room_type_posterior(["faucet"], [0.6])
+    )
+    with pytest.raises(ValueError, match="weights: expected one per label"):
+        stats.room_type_posterior(["faucet", "sink"], [0.5])

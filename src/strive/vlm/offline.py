@@ -49,11 +49,11 @@ import os
 import re
 import time
 from collections.abc import Iterable, Mapping
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
-from strive.core.checks import check_in_range, check_positive
+from strive.core.checks import check_in_range, check_option, check_positive
 from strive.core.errors import VLMResponseError
 from strive.prompt.templates import TEMPLATE_NAMES, system_prompt
 from strive.protocols import VLMRequest, VLMResponse
@@ -138,6 +138,11 @@ class _Scene:
 
 def _labels(objects: Iterable[Mapping[str, Any]]) -> list[str]:
     return [str(o.get("class", "")) for o in objects if o.get("class")]
+
+
+def _confidences(objects: Iterable[Mapping[str, Any]]) -> list[float]:
+    """The confidence of each object :func:`_labels` lists (1.0 where none was sent)."""
+    return [float(o.get("confidence", 1.0)) for o in objects if o.get("class")]
 
 
 def _target_conf(objects: Iterable[Mapping[str, Any]], target: str) -> float:
@@ -229,6 +234,12 @@ class OfflineReasoner:
         Share of a room that its inner frontiers (occlusions behind furniture) can hide.
     context_weight : float, optional
         Verification: weight of the room context on the log-odds of the confidence.
+    evidence : {"labels", "confidence"}, optional
+        How the labels of a room's objects count for ``P(target | labels)`` (next room, early
+        stop, viewpoint): ``"labels"`` (default) every known label at full weight;
+        ``"confidence"`` each label weighted by its object's detection confidence
+        (:meth:`~strive.vlm.stats.CooccurrenceStats.room_type_posterior`), so that one weak
+        detection cannot decide what a room is.
     """
 
     model = "strive-offline"
@@ -243,6 +254,7 @@ class OfflineReasoner:
         accept_threshold: float = 0.6,
         inner_hidden_share: float = 0.2,
         context_weight: float = 0.5,
+        evidence: Literal["labels", "confidence"] = "labels",
     ) -> None:
         self.stats = CooccurrenceStats.load(statistics)
         self.rng = rng
@@ -251,6 +263,7 @@ class OfflineReasoner:
         self.accept_threshold = check_in_range(accept_threshold, "accept_threshold", 0, 1)
         self.inner_hidden_share = check_in_range(inner_hidden_share, "inner_hidden_share", 0, 1)
         self.context_weight = check_positive(context_weight, "context_weight", allow_zero=True)
+        self.evidence = check_option(evidence, "evidence", ("labels", "confidence"))
         self._kinds = {system_prompt(n): n for n in TEMPLATE_NAMES}
 
     # dispatch ---------------------------------------------------------------------------
@@ -316,6 +329,11 @@ class OfflineReasoner:
         )
 
     # scoring ----------------------------------------------------------------------------
+    def _p_objects(self, target: str, objects: list[Mapping[str, Any]]) -> float:
+        """``P(target | the objects' labels)``, weighted as ``evidence`` says."""
+        weights = _confidences(objects) if self.evidence == "confidence" else None
+        return self.stats.target_probability(target, _labels(objects), weights)
+
     def _pick(self, scores: Mapping[int, float], tiebreak: Mapping[int, float], t: float) -> int:
         keys = sorted(scores)
         if t > 0 and self.rng is not None:
@@ -337,7 +355,7 @@ class OfflineReasoner:
         for rid in partial:
             objs = scene.room_objects(rid)
             labels = _labels(objs)
-            p = _noisy_or(self.stats.target_probability(target, labels), _target_conf(objs, target))
+            p = _noisy_or(self._p_objects(target, objs), _target_conf(objs, target))
             d = float(scene.rooms[rid].get("distance", math.inf))
             dist[rid] = d
             scores[rid] = p / (d + self.room_cost_m) if math.isfinite(d) else 0.0
@@ -361,7 +379,7 @@ class OfflineReasoner:
         rid = int(found.group(1))
         objs = scene.room_objects(rid)
         labels = _labels(objs)
-        p = self.stats.target_probability(target, labels)
+        p = self._p_objects(target, objs)
         vps = scene.rooms.get(rid, {}).get("viewpoints", [])
         frontier = any(scene.viewpoints.get(int(v), {}).get("has_frontier") for v in vps)
         # The target has not been seen in the explored part of the room: it is still there
@@ -440,9 +458,7 @@ class OfflineReasoner:
             rid = scene.room_of_vp.get(v)
             if rid is not None:
                 objs = objs + scene.room_objects(rid)
-            p = _noisy_or(
-                self.stats.target_probability(target, _labels(objs)), _target_conf(objs, target)
-            )
+            p = _noisy_or(self._p_objects(target, objs), _target_conf(objs, target))
             if not scene.viewpoints.get(v, {}).get("has_frontier", True):
                 p *= 0.5
             scores[v] = p / (d + 1.0) if math.isfinite(d) else 0.0

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from strive.core.errors import FileFormatError
+from strive.core.errors import FileFormatError, InputError
 from strive.core.split import STATS_SPLIT_FRACTION, HouseSplit, StatisticsInfo, house_split
 
 __all__ = [
@@ -178,29 +178,55 @@ class CooccurrenceStats:
         c = self.labels.get(label, {}).get(room_type, 0)
         return (c + 1.0) / (n + 2.0)
 
-    def room_type_posterior(self, labels: Iterable[str]) -> dict[str, float]:
-        """``P(type | labels)`` over the room types (known labels only, tempered)."""
-        known = sorted({_key(s) for s in labels} & self.labels.keys())
+    def room_type_posterior(
+        self, labels: Iterable[str], weights: Iterable[float] | None = None
+    ) -> dict[str, float]:
+        """``P(type | labels)`` over the room types (known labels only, tempered).
+
+        Each known label counts once, its log-likelihood multiplied by ``tau = 1 / sqrt(n)``
+        for ``n`` known labels. With ``weights`` (one per label, in [0, 1], e.g. detection
+        confidences) a label counts with its largest weight ``w`` and ``n`` is the sum of the
+        weights (at least 1), so that weakly supported labels move the posterior less; all
+        weights 1 give the unweighted posterior.
+        """
+        if weights is None:
+            weight = {k: 1.0 for k in {_key(s) for s in labels} & self.labels.keys()}
+        else:
+            labels, weights = list(labels), list(weights)
+            if len(weights) != len(labels):
+                raise InputError(
+                    f"weights: expected one per label ({len(labels)}); got {len(weights)}"
+                )
+            weight = {}
+            for s, wt in zip(labels, weights, strict=True):
+                k = _key(s)
+                if k in self.labels:
+                    weight[k] = max(weight.get(k, 0.0), min(max(float(wt), 0.0), 1.0))
+        known = sorted(weight)
         total = sum(self.room_types.values())
-        tau = 1.0 / math.sqrt(len(known)) if known else 1.0
+        n = sum(weight.values()) if weights is not None else float(len(known))
+        tau = 1.0 / math.sqrt(max(n, 1.0)) if known else 1.0
         logp = {}
-        for t, n in self.room_types.items():
-            lp = math.log(n / total)
+        for t, c in self.room_types.items():
+            lp = math.log(c / total)
             for label in known:
-                lp += tau * math.log(self._p_label(label, t))
+                lp += tau * weight[label] * math.log(self._p_label(label, t))
             logp[t] = lp
         top = max(logp.values())
         w = {t: math.exp(v - top) for t, v in logp.items()}
         z = sum(w.values())
         return {t: v / z for t, v in sorted(w.items())}
 
-    def target_probability(self, target: str, labels: Iterable[str]) -> float:
+    def target_probability(
+        self, target: str, labels: Iterable[str], weights: Iterable[float] | None = None
+    ) -> float:
         """``P(target present in the room | labels seen in it)``, in [0, 1].
 
-        A target the table has never seen gets the label-free base rate 0.5.
+        ``weights``: one per label, as in :meth:`room_type_posterior`. A target the table has
+        never seen gets the label-free base rate 0.5.
         """
         key = _key(target)
         if key not in self.labels:
             return 0.5
-        post = self.room_type_posterior(labels)
+        post = self.room_type_posterior(labels, weights)
         return float(sum(p * self._p_label(key, t) for t, p in post.items()))
