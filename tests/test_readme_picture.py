@@ -10,7 +10,6 @@ and episode; when it does not, the picture is stale. Regenerate them with
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import io
 import json
 import os
@@ -19,6 +18,8 @@ from types import ModuleType
 
 import pytest
 
+from _script_loader import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 PICTURE = ROOT / "docs" / "images" / "readme-demo-map.png"
 REGENERATE = "stale: rerun python scripts/make_docs_pictures.py"
@@ -26,14 +27,7 @@ SHARED = Path(os.environ.get("STRIVE_SHARED", ROOT / ".." / "shared"))
 
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "make_docs_pictures", ROOT / "scripts" / "make_docs_pictures.py"
-    )
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("make_docs_pictures")
 
 
 def _chunks(path: Path) -> dict[str, str]:

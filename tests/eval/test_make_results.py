@@ -2,25 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from _script_loader import load_script
 
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "make_results", ROOT / "scripts" / "make_results.py"
-    )
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("make_results")
 
 
 def _metrics(sr: float, spl: float, tokens: float) -> dict[str, object]:
@@ -105,35 +98,62 @@ def test_the_page_has_the_tables_and_judges_the_targets(tmp_path: Path) -> None:
         _script().main(args)
 
 
-def test_prefix_columns_read_the_run_on_its_first_episodes(tmp_path: Path) -> None:
-    run = tmp_path / "eval"
-    run.mkdir()
-    summary = {
-        "policies": {"strive": _metrics(0.5, 0.25, 100), "frontier": _metrics(0.5, 0.25, 0)},
-        "paired": {},
-        "config": {"episodes": 4, "difficulty": "hard", "noise": "realistic", "seed": 0},
+def _record(
+    index: int, policy: str, *, success: bool, spl: float, decisions: int
+) -> dict[str, Any]:
+    return {
+        "index": index,
+        "policy": policy,
+        "object_category": "bed",
+        "success": success,
+        "spl": spl,
+        "room_decisions": decisions,
+        "geodesic_distance_m": 9.0,
+        "start_room_hops": 2,
     }
-    (run / "summary.json").write_text(json.dumps(summary))
+
+
+def _write_run(folder: Path, recs: list[dict[str, Any]], episodes: int) -> Path:
+    """An eval folder of ``recs`` whose summary holds each policy's success rate."""
+    folder.mkdir()
+    policies = {}
+    for name in dict.fromkeys(r["policy"] for r in recs):
+        mine = [r for r in recs if r["policy"] == name]
+        m = _metrics(sum(r["success"] for r in mine) / len(mine), 0.25, 10)
+        m["episodes"] = episodes
+        policies[name] = m
+    summary = {
+        "policies": policies,
+        "paired": {},
+        "config": {"episodes": episodes, "difficulty": "hard", "noise": "realistic", "seed": 0},
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+    (folder / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    return folder
+
+
+def _bench(tmp_path: Path) -> Path:
+    bench = tmp_path / "bench.json"
+    bench.write_text(json.dumps({"episode": {"seconds_per_500_steps": 9.5}}))
+    return bench
+
+
+def test_prefix_columns_read_the_run_on_its_first_episodes(tmp_path: Path) -> None:
     # strive succeeds on episodes 0 and 1 only, frontier on 2 and 3 only
     recs = [
-        {
-            "index": i,
-            "policy": p,
-            "object_category": "bed",
-            "success": (i < 2) == (p == "strive"),
-            "spl": 0.5 if (i < 2) == (p == "strive") else 0.0,
-            "room_decisions": i if p == "strive" else 0,
-            "geodesic_distance_m": 9.0,
-            "start_room_hops": 2,
-        }
+        _record(
+            i,
+            p,
+            success=(i < 2) == (p == "strive"),
+            spl=0.5 if (i < 2) == (p == "strive") else 0.0,
+            decisions=i if p == "strive" else 0,
+        )
         for i in range(4)
         for p in ("strive", "frontier")
     ]
-    (run / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in recs) + "\n")
-    bench = tmp_path / "bench.json"
-    bench.write_text(json.dumps({"episode": {"seconds_per_500_steps": 9.5}}))
+    run = _write_run(tmp_path / "eval", recs, 4)
     out = tmp_path / "results.md"
-    args = [str(run), "--bench", str(bench), "--out", str(out), "--prefix", "2"]
+    args = [str(run), "--bench", str(_bench(tmp_path)), "--out", str(out), "--prefix", "2"]
     assert _script().main(args) == 0
     page = out.read_text()
     assert "| figure | first 2 | first 4 |" in page
@@ -148,51 +168,33 @@ def test_prefix_columns_read_the_run_on_its_first_episodes(tmp_path: Path) -> No
 def test_a_longer_run_carries_the_history_of_the_page_its_first_episodes_reproduce(
     tmp_path: Path,
 ) -> None:
-    def write_run(folder: Path, n: int, *, flip: bool = False) -> None:
-        folder.mkdir()
-        recs = [
-            {
-                "index": i,
-                "policy": p,
-                "object_category": "bed",
-                "success": (i % 2 == 0) != (flip and i == 1 and p == "strive"),
-                "spl": 0.5 if i % 2 == 0 else 0.0,
-                "room_decisions": i,
-                "geodesic_distance_m": 9.0,
-                "start_room_hops": 2,
-            }
+    def recs(n: int, *, flip: bool = False) -> list[dict[str, Any]]:
+        return [
+            _record(
+                i,
+                p,
+                success=(i % 2 == 0) != (flip and i == 1 and p == "strive"),
+                spl=0.5 if i % 2 == 0 else 0.0,
+                decisions=i,
+            )
             for i in range(n)
             for p in ("strive", "frontier")
         ]
-        (folder / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in recs) + "\n")
-        policies = {}
-        for p in ("strive", "frontier"):
-            m = _metrics(sum(r["success"] for r in recs if r["policy"] == p) / n, 0.25, 10)
-            m["episodes"] = n
-            policies[p] = m
-        summary = {
-            "policies": policies,
-            "paired": {},
-            "config": {"episodes": n, "difficulty": "hard", "noise": "realistic", "seed": 0},
-        }
-        (folder / "summary.json").write_text(json.dumps(summary))
 
-    bench = tmp_path / "bench.json"
-    bench.write_text(json.dumps({"episode": {"seconds_per_500_steps": 9.5}}))
-    write_run(tmp_path / "short", 2)
+    bench = str(_bench(tmp_path))
+    short = _write_run(tmp_path / "short", recs(2), 2)
     page = tmp_path / "page.md"
-    assert _script().main([str(tmp_path / "short"), "--bench", str(bench), "--out", str(page)]) == 0
+    assert _script().main([str(short), "--bench", bench, "--out", str(page)]) == 0
     history = "## What changed and why\n\n| step | what |\n|---|---|\n| one | a rule |\n"
     text = page.read_text()
     page.write_text(text.replace("## Room decisions", history + "\n## Room decisions", 1))
-    write_run(tmp_path / "long", 4)
+    long = _write_run(tmp_path / "long", recs(4), 4)
     out = tmp_path / "long.md"
-    args = [str(tmp_path / "long"), "--bench", str(bench), "--out", str(out)]
+    args = [str(long), "--bench", bench, "--out", str(out)]
     assert _script().main([*args, "--keep-changes", str(page)]) == 0
     assert "| one | a rule |" in out.read_text()
     assert "this run's first 2 episodes are that page's episodes" in out.read_text()
     # an episode of the first two that turned out otherwise: the history is not carried
-    write_run(tmp_path / "other", 4, flip=True)
-    args[0] = str(tmp_path / "other")
+    args[0] = str(_write_run(tmp_path / "other", recs(4, flip=True), 4))
     with pytest.raises(SystemExit, match="policy table differs"):
         _script().main([*args, "--keep-changes", str(page)])

@@ -2,28 +2,19 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
+from _script_loader import load_script
 from strive.eval import EvalConfig, HouseSource, run_evaluation
 from strive.vlm import make_vlm
 
-ROOT = Path(__file__).resolve().parents[2]
-
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "trace_episode", ROOT / "scripts" / "trace_episode.py"
-    )
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("trace_episode")
 
 
 @pytest.mark.slow
