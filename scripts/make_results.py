@@ -332,8 +332,18 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
             "or from rooms it moved on to as the only candidate, and a choice of one asks "
             "nothing (their starts are "
             f"{hops[0] if hops else '?'}–{hops[-1] if hops else '?'} room connections and "
-            f"{geo[0]:.1f}–{geo[-1]:.1f} m from the goal). Hence the median of "
-            f"{st.get('room_decisions_per_episode', 0):.1f}."
+            f"{geo[0]:.1f}–{geo[-1]:.1f} m from the goal). Decisions per episode: "
+            + ", ".join(
+                f"{k}{'' if k < 3 else ' or more'}: {n}"
+                for k, n in enumerate(
+                    [
+                        sum(1 for r in s_recs if int(r.get("room_decisions") or 0) == k)
+                        for k in range(3)
+                    ]
+                    + [sum(1 for r in s_recs if int(r.get("room_decisions") or 0) >= 3)]
+                )
+            )
+            + f" (median {st.get('room_decisions_per_episode', 0):.1f})."
         )
     for name, m in rows.items():
         if not name.startswith("strive-no_"):
