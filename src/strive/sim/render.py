@@ -712,8 +712,8 @@ class Renderer:
         # The surface index is taken as intp (masking the low word), so the two table
         # look-ups below need no index conversion.
         winner = np.bitwise_and(keys, np.int64(0xFFFFFFFF)).reshape(h_img, w_img)
-        depth = np.ascontiguousarray(keys.view(np.int32).reshape(h_img, w_img, 2)[..., 1])
-        depth = depth.view(np.float32)
+        depth_bits = np.ascontiguousarray(keys.view(np.int32).reshape(h_img, w_img, 2)[..., 1])
+        depth: NDArray[np.float32] = depth_bits.view(np.float32)
         rgba = np.take(table_rgba, winner)
         horizon = min(h_img, max(0, math.floor(vc) + 1))  # floor pixels lie below this row
         if horizon < h_img:
