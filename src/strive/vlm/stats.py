@@ -204,8 +204,7 @@ class CooccurrenceStats:
                     weight[k] = max(weight.get(k, 0.0), min(max(float(wt), 0.0), 1.0))
         known = sorted(weight)
         total = sum(self.room_types.values())
-        n = sum(weight.values()) if weights is not None else float(len(known))
-        tau = 1.0 / math.sqrt(max(n, 1.0)) if known else 1.0
+        tau = 1.0 / math.sqrt(max(sum(weight.values()), 1.0)) if known else 1.0
         logp = {}
         for t, c in self.room_types.items():
             lp = math.log(c / total)
