@@ -283,6 +283,10 @@ class SceneGraphBuilder:
         """Mark the node holding ``object_id`` as not the target (sticky); returns its id."""
         return self.objects.reject(self.objects.resolve(object_id)).id
 
+    def unreject_object(self, object_id: int) -> int:
+        """Clear the rejection of the node holding ``object_id``; returns its id."""
+        return self.objects.unreject(self.objects.resolve(object_id)).id
+
     def _true_frontier_flags(
         self, clusters: Sequence[FrontierCluster], true_clusters: NDArray[np.bool_]
     ) -> dict[int, bool]:

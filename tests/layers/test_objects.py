@@ -930,3 +930,16 @@ def test_cached_node_overlaps_give_the_same_layer_as_recomputing(seed: int) -> N
     assert fast.nodes == plain.nodes
     for n in fast.nodes:
         np.testing.assert_array_equal(fast.points(n.id), plain.points(n.id))
+
+
+def test_unreject_makes_a_rejected_node_a_candidate_again() -> None:
+    obs, ids = _render([BOX, WALL], 0.0, 0.0, 0.0)
+    layer = ObjectLayer()
+    layer.integrate(obs, [Detection(mask=ids == 0, label="bed", confidence=0.6)])
+    assert layer.reject(0).rejected
+    assert layer.candidates("bed") == []
+    node = layer.unreject(0)
+    assert not node.rejected
+    assert node.id == 0
+    assert layer.candidates("bed") == [0]
+    assert not layer.unreject(0).rejected  # clearing twice changes nothing

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -106,7 +107,7 @@ def test_rejected_targets_stay_rejected(scene: tuple[Any, Any, Any]) -> None:
         SimDetector(house, profile="perfect"),
         vlm,
         target=episode.object_category,
-        config=PolicyConfig(max_steps=150),
+        config=PolicyConfig(max_steps=150, rejected_retry_gain=None),
     )
     res = nav.run()
     assert not res.called_stop
@@ -144,3 +145,47 @@ def test_depth_contrast_tells_a_picture_from_an_object_in_front_of_a_wall() -> N
     standing[mask] = 2.0
     assert depth_contrast(standing, mask) == pytest.approx(1.0)
     assert depth_contrast(np.zeros((40, 40), np.float32), mask) is None
+
+
+class _RejectFirstLook:
+    """A VLM that rejects the first look at every node and accepts the next one."""
+
+    def __init__(self) -> None:
+        self.inner = OfflineReasoner()
+        self.asked: list[int] = []
+
+    def complete(self, request: VLMRequest) -> VLMResponse:
+        if request.purpose in ("verify", "reverify"):
+            found = re.search(r'"object_idx":\s*(\d+)', request.user)
+            assert found is not None
+            nid = int(found.group(1))
+            first = nid not in self.asked
+            self.asked.append(nid)
+            ok = "false" if first else "true"
+            return VLMResponse(text=f'{{"is_target": {ok}, "reason": "look"}}', model="first-no")
+        return self.inner.complete(request)
+
+
+def test_a_rejected_target_found_again_gets_one_more_look(scene: tuple[Any, Any, Any]) -> None:
+    house, gt, episode = scene
+    x, y, yaw = episode.start_xy_yaw
+    runs = {}
+    for gain in (None, 0.05):
+        robot = SimRobot(house, start_xy=(x, y), start_yaw_rad=yaw, gt_map=gt)
+        vlm = _RejectFirstLook()
+        nav = Navigator(
+            robot,
+            SimDetector(house, profile="realistic", rng=np.random.default_rng(4)),
+            vlm,
+            target=episode.object_category,
+            config=PolicyConfig(max_steps=300, rejected_retry_gain=gain, reverify=False),
+        )
+        runs[gain] = (nav.run(), vlm)
+    final, vlm = runs[None]
+    assert not final.called_stop  # every first look says no, and a rejection is final
+    assert len(vlm.asked) == len(set(vlm.asked))
+    res, vlm = runs[0.05]
+    assert res.called_stop
+    assert res.end_reason == "stop"
+    assert max(vlm.asked.count(n) for n in vlm.asked) == 2  # one more look, never a third
+    assert res.target_object_id is not None

@@ -11,6 +11,7 @@ import pytest
 from strive.core import GridSpec
 from strive.geometry import cell_to_world, line_of_sight, world_to_cell
 from strive.policy import PolicyConfig, TargetBook, approach_goal, distance_field
+from strive.policy.target import multi_view_confidence
 
 SPEC = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=(80, 140))  # 7 × 4 m
 
@@ -140,3 +141,63 @@ def test_the_room_context_is_the_candidates_room_not_the_agents() -> None:
     # a room layer that places nothing: the agent's room it was given
     unknown = _Placed({1: toilet}, rooms_known=False)
     assert room_context(unknown, objects, 1, fallback=["sofa"]) == ["sofa"]  # type: ignore[arg-type]
+
+
+class _Candidates(Merges):
+    """Builder stand-in for :meth:`TargetBook.pending`: nodes 1 and 2 are beds; node 3 was
+    merged into 1. ``rejected`` mirrors the builder's mark (rejected nodes are no candidates)."""
+
+    def __init__(self) -> None:
+        self.rejected: set[int] = set()
+        self.nodes = {1: _bed(1, 0.45, 3, (1.0, 0.0)), 2: _bed(2, 0.9, 4, (5.0, 0.0))}
+
+    def target_candidates(self, label: str) -> list[int]:
+        return [i for i in sorted(self.nodes) if i not in self.rejected]
+
+    def object_node(self, i: int) -> Any:
+        return self.nodes[self.resolve_object(i)]
+
+
+def _bed(nid: int, confidence: float, n: int, xy: tuple[float, float]) -> Any:
+    from strive.core import ObjectNode
+
+    return ObjectNode(
+        id=nid,
+        label="bed",
+        confidence=confidence,
+        position=(xy[0], xy[1], 0.4),
+        size=(2.0, 1.6, 0.6),
+        label_votes={"bed": float(n)},
+        n_observations=n,
+    )
+
+
+@pytest.mark.parametrize("gain", [None, 0.15])
+def test_a_rejected_candidate_is_asked_again_only_on_new_evidence(gain: float | None) -> None:
+    cfg = PolicyConfig(rejected_retry_gain=gain)
+    b = _Candidates()
+    book = TargetBook("bed")
+    assert book.pending(b, (0.0, 0.0), step=0, config=cfg) == 1  # type: ignore[arg-type]
+    first = multi_view_confidence(b.nodes[1], "bed")
+    book.reject(3, first)  # rejected under the id of a node merged into 1
+    b.rejected.add(1)
+    assert book.phase(b, 1) == "rejected"  # type: ignore[arg-type]
+    assert book.pending(b, (0.0, 0.0), step=1, config=cfg) == 2  # type: ignore[arg-type]
+    # found again in one more frame: not enough of a rise yet for a gain of 0.15
+    b.nodes[1] = _bed(1, 0.45, 4, (1.0, 0.0))
+    assert multi_view_confidence(b.nodes[1], "bed") < first + 0.15
+    assert book.pending(b, (0.0, 0.0), step=2, config=cfg) == 2  # type: ignore[arg-type]
+    b.nodes[1] = _bed(1, 0.45, 8, (1.0, 0.0))
+    assert multi_view_confidence(b.nodes[1], "bed") >= first + 0.15
+    again = book.pending(b, (0.0, 0.0), step=3, config=cfg)  # type: ignore[arg-type]
+    if gain is None:
+        assert again == 2  # a rejection is final
+        return
+    assert again == 1
+    book.retry(b, 1)  # type: ignore[arg-type]
+    assert book.phase(b, 3) == "new"  # type: ignore[arg-type]
+    b.rejected.discard(1)
+    book.reject(1, multi_view_confidence(b.nodes[1], "bed"))  # the second look says no
+    b.rejected.add(1)
+    b.nodes[1] = _bed(1, 0.9, 20, (1.0, 0.0))
+    assert book.pending(b, (0.0, 0.0), step=4, config=cfg) == 2  # type: ignore[arg-type]

@@ -671,7 +671,8 @@ class ObjectLayer:
     Rejection is sticky: a node that verification rejected (:meth:`reject`) stays rejected
     when it receives new detections and when it is merged with another node — merging means
     both were one physical object, and that object was judged not to be the target. So a
-    rejected node can never again be returned by :meth:`candidates`.
+    rejected node is not returned by :meth:`candidates` again unless :meth:`unreject` (a
+    policy that verifies it once more on new evidence) clears the mark.
     """
 
     def __init__(
@@ -745,6 +746,14 @@ class ObjectLayer:
         t = self._track(self.resolve(node_id))
         if not t.rejected:
             t.rejected = True
+            t.node = None
+        return t.to_node(self.config.box_trim)
+
+    def unreject(self, node_id: int) -> ObjectNode:
+        """Clear the rejection of the node (or its merge survivor); returns it."""
+        t = self._track(self.resolve(node_id))
+        if t.rejected:
+            t.rejected = False
             t.node = None
         return t.to_node(self.config.box_trim)
 

@@ -93,6 +93,11 @@ class PolicyConfig(FrozenModel):
     min_target_observations: PosInt = 3
     """Detections that make a target node strong enough to act on whatever its confidence
     (see ``min_target_confidence``)."""
+    rejected_retry_gain: UnitFloat | None = 0.15
+    """A candidate that verification rejected is verified once more when its multi-view
+    confidence (:func:`strive.policy.target.multi_view_confidence`) has risen by at least this
+    (0.15) since the rejection: the object was found again in new frames. A second rejection
+    is final; ``None`` makes the first one final."""
     min_target_views: PosInt = 2
     """Frames a target node must have been detected in before it is acted on (2): a box of
     wall or floor the detector calls a target seldom comes back at the same place."""

@@ -66,6 +66,11 @@ class TargetHandler:
         while (nid := h.pending()) is not None:
             h.refresh()
             phase = h.targets.phase(h.builder, nid)
+            if phase == "rejected":  # found again with more confidence: one more look
+                logger.info("rejected target %d found again: verifying it once more", nid)
+                h.builder.unreject_object(nid)
+                h.targets.retry(h.builder, nid)
+                phase = "new"
             if phase == "new":
                 if h.asks_vlm and not self._verify(nid, second_look=False):
                     self._reject(nid)
@@ -146,7 +151,8 @@ class TargetHandler:
     def _reject(self, nid: int) -> None:
         h = self.host
         h.builder.reject_object(nid)
-        h.targets.set_phase(nid, "rejected")
+        node = h.builder.object_node(nid)
+        h.targets.reject(nid, multi_view_confidence(node, h.targets.target))
         h.result.rejected_objects.append(nid)
 
     def _box_now(self, nid: int) -> tuple[int, int, int, int] | None:

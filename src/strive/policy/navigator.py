@@ -4,7 +4,8 @@
   from :class:`~strive.policy.goals.StriveGoals` (true frontiers of the current room, one
   early-stop query per room, the next room, leftovers). A target detection is verified by the
   VLM, re-verified from the viewpoint of the appendix, approached, and STOP is called within
-  the success distance (:mod:`strive.policy.target`). Rejected targets stay rejected.
+  the success distance (:mod:`strive.policy.target`). A rejected target gets one more
+  look when new frames raise its confidence (``rejected_retry_gain``); then it stays rejected.
 * ``viewpoint``: the VLM picks among all unvisited viewpoints at every decision (the paper's
   ablation); verification as for ``strive``.
 * ``frontier``: nearest frontier, no VLM; the first target detection is approached.

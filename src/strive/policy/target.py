@@ -7,6 +7,10 @@ the phases of :data:`TargetPhase`::
      │                │
      └──── rejected ◀─┘   (sticky: the builder marks the node, merges keep it)
 
+A rejected node whose multi-view confidence has risen by ``PolicyConfig.rejected_retry_gain``
+(0.15) since its rejection goes back to ``new`` once (the builder's mark is cleared) and is
+verified again; a second rejection is final (``rejected_retry_gain=None``: the first one is).
+
 Without verification (``PolicyConfig.verify`` False, or the ``frontier`` baseline) a node
 goes from ``new`` straight to ``accepted``; without ``reverify`` from ``looked`` to
 ``accepted``. A node whose approach goal cannot be found or reached yet is *deferred*: it
@@ -192,6 +196,10 @@ class TargetBook:
     phases: dict[int, TargetPhase] = field(default_factory=dict)
     sightings: dict[int, Sighting] = field(default_factory=dict)
     deferred: dict[int, int] = field(default_factory=dict)
+    rejected_confidence: dict[int, float] = field(default_factory=dict)
+    """Multi-view confidence of each rejected node when it was rejected."""
+    retried: set[int] = field(default_factory=set)
+    """Nodes that went back from ``rejected`` to ``new`` once."""
 
     def record(
         self,
@@ -234,6 +242,33 @@ class TargetBook:
                 best = s
         return best
 
+    def reject(self, node_id: int, confidence: float) -> None:
+        """Move ``node_id`` to ``rejected``, with its multi-view confidence at that moment."""
+        self.phases[node_id] = "rejected"
+        self.rejected_confidence[node_id] = float(confidence)
+
+    def retry(self, builder: SceneGraphBuilder, node_id: int) -> None:
+        """Move ``node_id`` (and the ids merged into it) from ``rejected`` back to ``new``."""
+        for k, p in list(self.phases.items()):
+            if p == "rejected" and builder.same_object(k, node_id):
+                self.phases[k] = "new"
+        self.retried.add(node_id)
+
+    def _retryable(self, builder: SceneGraphBuilder, gain: float | None) -> set[int]:
+        """Rejected nodes whose multi-view confidence rose by ``gain`` and not retried yet."""
+        if gain is None:
+            return set()
+        out: set[int] = set()
+        for k, c in self.rejected_confidence.items():
+            nid = builder.resolve_object(k)
+            if nid in out or self.phase(builder, nid) != "rejected":
+                continue
+            if any(builder.same_object(r, nid) for r in self.retried):
+                continue
+            if multi_view_confidence(builder.object_node(nid), self.target) >= c + gain:
+                out.add(nid)
+        return out
+
     def defer(self, node_id: int, step: int) -> None:
         """The target cannot be reached on the map yet: retry once the map has grown."""
         self.deferred[node_id] = step
@@ -247,7 +282,9 @@ class TargetBook:
         config: PolicyConfig,
     ) -> int | None:
         """The nearest candidate to act on now: not rejected or reached, not waiting after a
-        deferral, and with enough evidence (confidence or observations)."""
+        deferral, and with enough evidence (confidence or observations); a rejected node that
+        may be verified again (``config.rejected_retry_gain``) counts too."""
+        retry = self._retryable(builder, config.rejected_retry_gain)
         done = {
             builder.resolve_object(k)
             for k, p in self.phases.items()
@@ -259,8 +296,9 @@ class TargetBook:
             if step - s < config.retry_after_steps
         }
         best: tuple[float, int] | None = None
-        for nid in builder.target_candidates(self.target):
-            if nid in done or nid in waiting:
+        cands = list(builder.target_candidates(self.target))
+        for nid in cands + sorted(retry.difference(cands)):
+            if (nid in done and nid not in retry) or nid in waiting:
                 continue
             node = builder.object_node(nid)
             if node.n_observations < config.min_target_views or (
