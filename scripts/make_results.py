@@ -408,38 +408,12 @@ def _paths_picture(eval_dir: Path, index: int, names: list[str], path: Path) -> 
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from strive.eval.episode import run_episode
-    from strive.eval.runner import (
-        EvalConfig,
-        HouseSource,
-        _episode_for,
-        eligible_houses,
-        make_episode_specs,
-    )
-    from strive.policy import PolicyConfig
-    from strive.sim.noise import noise_config
-    from strive.sim.world import ground_truth_map
+    from strive.eval import stored_episode
     from strive.vlm import make_vlm
     from strive.vlm.stats import statistics_info
 
-    settings = json.loads((eval_dir / "settings.json").read_text())
-    cfg = EvalConfig(
-        episodes=index + 1,
-        detector=settings["detector"],
-        noise=settings["noise"],
-        difficulty=settings["difficulty"],
-        seed=settings["seed"],
-        vlm_factory=make_vlm,
-        statistics=statistics_info(),
-    ).validate()
-    source = HouseSource(paths=tuple(settings["houses"]))
-    specs = make_episode_specs(
-        source.count(), episodes=index + 1, seed=cfg.seed, houses=eligible_houses(source, cfg)
-    )
-    spec = specs[index]
-    house = source.load(spec.house_index)
-    gt = ground_truth_map(house)
-    episode = _episode_for(house, spec, gt, cfg)
+    stored = stored_episode(eval_dir, index, vlm_factory=make_vlm, statistics=statistics_info())
+    gt, episode = stored.gt_map, stored.episode
     fig, ax = plt.subplots(figsize=(7, 7))
     sp = gt.spec
     extent = (
@@ -452,17 +426,7 @@ def _paths_picture(eval_dir: Path, index: int, names: list[str], path: Path) -> 
     colours = {"strive": "tab:red", "viewpoint": "tab:blue", "frontier": "tab:green"}
     lines = []
     for name in names:
-        out = run_episode(
-            house,
-            episode,
-            policy=name,  # type: ignore[arg-type]
-            vlm=None if name == "frontier" else make_vlm("offline"),
-            detector=cfg.detector,
-            seed=spec.seed,
-            config=PolicyConfig(max_steps=500),
-            gt_map=gt,
-            noise=noise_config(cfg.noise),
-        )
+        out = stored.run(name)
         xy = np.asarray(out.trajectory_xy)
         r = out.record
         ax.plot(

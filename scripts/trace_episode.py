@@ -50,81 +50,24 @@ def main(argv: list[str] | None = None) -> int:
 
     from shapely.geometry import Point, Polygon
 
-    from strive.eval.episode import run_episode
-    from strive.eval.runner import (
-        EvalConfig,
-        HouseSource,
-        _episode_for,
-        _split_name,
-        ablation_config,
-        eligible_houses,
-        load_records,
-        make_episode_specs,
-    )
-    from strive.policy import PolicyConfig
-    from strive.sim.noise import noise_config
-    from strive.sim.world import ground_truth_map
+    from strive.core.errors import StriveError
+    from strive.eval import stored_episode
     from strive.vlm import make_vlm
     from strive.vlm.stats import statistics_info
 
-    settings = json.loads((args.eval_dir / "settings.json").read_text())
-    stored = {
-        (r["policy"], int(r["index"])): r
-        for r in load_records(args.eval_dir / "episodes.jsonl")
-        if "skipped" not in r
-    }
-    record = stored.get((args.policy, args.index))
+    try:
+        stored = stored_episode(
+            args.eval_dir, args.index, vlm_factory=make_vlm, statistics=statistics_info()
+        )
+    except StriveError as exc:
+        sys.stderr.write(f"{exc}\n")
+        return 2
+    record = stored.records.get(args.policy)
     if record is None:
         sys.stderr.write(f"{args.eval_dir}: no record of {args.policy} on episode {args.index}\n")
         return 2
-    cfg = EvalConfig(
-        episodes=args.index + 1,
-        detector=settings["detector"],
-        noise=settings["noise"],
-        difficulty=settings["difficulty"],
-        seed=settings["seed"],
-        vlm=settings.get("vlm", "offline"),
-        # the offline reasoner's recorded model name is its default
-        model=None if settings.get("vlm", "offline") == "offline" else settings.get("model"),
-        base_url=settings.get("base_url"),
-        max_steps=settings["max_steps"],
-        success_distance_m=settings["success_distance_m"],
-        vlm_factory=make_vlm,
-        statistics=statistics_info(),
-    ).validate()
-    source = HouseSource(
-        paths=tuple(settings["houses"]),
-        **(
-            {}
-            if settings["houses"]
-            else {
-                "procedural_houses": settings["procedural_houses"],
-                "procedural_rooms": tuple(settings["procedural_rooms"]),
-            }
-        ),
-    )
-    specs = make_episode_specs(
-        source.count(), episodes=args.index + 1, seed=cfg.seed, houses=eligible_houses(source, cfg)
-    )
-    spec = specs[args.index]
-    house = source.load(spec.house_index)
-    gt = ground_truth_map(house)
-    episode = _episode_for(house, spec, gt, cfg)
-    base, ablation = _split_name(args.policy)
-    pcfg = PolicyConfig(max_steps=cfg.max_steps, success_distance_m=cfg.success_distance_m)
-    out = run_episode(
-        house,
-        episode,
-        policy=base,
-        vlm=None
-        if base == "frontier"
-        else make_vlm(cfg.vlm, model=cfg.model, base_url=cfg.base_url),
-        detector=cfg.detector,
-        seed=spec.seed,
-        config=pcfg if ablation is None else ablation_config(pcfg, ablation),
-        gt_map=gt,
-        noise=noise_config(cfg.noise),
-    )
+    house, episode = stored.house, stored.episode
+    out = stored.run(args.policy)
     keys = ("success", "spl", "steps", "end_reason")
     rerun = {k: out.record[k] for k in keys}
     same = all(

@@ -233,3 +233,34 @@ def test_policies_that_ask_a_vlm_need_the_injected_factory() -> None:
     with pytest.raises(ConfigurationError, match="vlm_factory is needed by every policy but"):
         EvalConfig(policies=("frontier", "strive")).validate()
     EvalConfig(policies=("frontier",)).validate()  # the baseline needs no VLM
+
+
+def test_a_stored_episode_reruns_as_it_was_run(tmp_path: Path) -> None:
+    from strive.core import ConfigurationError, FileFormatError, InputError
+    from strive.core.split import StatisticsInfo
+    from strive.eval import stored_episode
+
+    run_evaluation(SOURCE, _small(("frontier", "strive")), tmp_path)
+    records = [r for r in load_records(tmp_path / "episodes.jsonl") if "skipped" not in r]
+    assert records
+    for r in records:
+        stored = stored_episode(tmp_path, r["index"], vlm_factory=make_vlm)
+        assert stored.records[r["policy"]] == r
+        again = stored.run(r["policy"]).record
+        for key in ("success", "spl", "steps", "end_reason", "path_length_m", "vlm_calls"):
+            assert again[key] == r[key], key
+    with pytest.raises(InputError, match="index: episode 7 has no record"):
+        stored_episode(tmp_path, 7, vlm_factory=make_vlm)
+    with pytest.raises(InputError, match="policy must be one of"):
+        stored_episode(tmp_path, records[0]["index"]).run("strive-no_such")
+    with pytest.raises(ConfigurationError, match="vlm_factory is needed"):
+        stored_episode(tmp_path, records[0]["index"]).run("strive")
+    with pytest.raises(FileFormatError, match=r"settings\.json: cannot read"):
+        stored_episode(tmp_path / "nowhere", 0)
+    settings = json.loads((tmp_path / "settings.json").read_text())
+    settings["stats_sha256"] = "ab" * 32
+    (tmp_path / "settings.json").write_text(json.dumps(settings))
+    with pytest.raises(ConfigurationError, match="statistics: the run used statistics abab"):
+        stored_episode(
+            tmp_path, records[0]["index"], statistics=StatisticsInfo(sha256="cd" * 32)
+        )

@@ -11,11 +11,13 @@ from strive.eval.runner import (
     EpisodeSpec,
     EvalConfig,
     HouseSource,
+    StoredEpisode,
     ablation_config,
     load_records,
     make_episode_specs,
     paired_statistics,
     run_evaluation,
+    stored_episode,
     summarize,
 )
 
@@ -30,6 +32,7 @@ __all__ = [
     "EpisodeSpec",
     "EvalConfig",
     "HouseSource",
+    "StoredEpisode",
     "ablation_config",
     "aggregate",
     "bootstrap_ci",
@@ -41,6 +44,7 @@ __all__ = [
     "run_evaluation",
     "soft_spl",
     "spl",
+    "stored_episode",
     "success",
     "summarize",
 ]

@@ -52,6 +52,7 @@ __all__ = [
     "EpisodeSpec",
     "EvalConfig",
     "HouseSource",
+    "StoredEpisode",
     "ablation_config",
     "load_records",
     "make_episode_specs",
@@ -59,6 +60,7 @@ __all__ = [
     "run_evaluation",
     "run_names",
     "settings_for",
+    "stored_episode",
     "summarize",
 ]
 
@@ -540,6 +542,153 @@ def settings_for(config: EvalConfig, source: HouseSource) -> dict[str, Any]:
         if stats is not None
         else None,
     }
+
+
+@dataclass(frozen=True)
+class StoredEpisode:
+    """One episode of a ``strive eval`` folder, drawn again from its ``settings.json``.
+
+    Attributes
+    ----------
+    index : int
+        The episode's index in ``episodes.jsonl``.
+    spec : EpisodeSpec
+        Its (house, seed) draw.
+    house, episode, gt_map
+        The house, the start and target, and the house's ground-truth map.
+    config : EvalConfig
+        The run's settings (with the VLM factory given to :func:`stored_episode`).
+    records : dict of str to dict
+        The stored record of each policy run on the episode, by run name.
+    """
+
+    index: int
+    spec: EpisodeSpec
+    house: Any
+    episode: Any
+    gt_map: Any
+    config: EvalConfig
+    records: dict[str, dict[str, Any]]
+
+    def run(self, policy: str = "strive") -> Any:
+        """Run ``policy`` (a run name: ``strive``, ``strive-no_<ablation>``, ...) on the
+        episode as the evaluation ran it; returns the :class:`EpisodeOutcome`."""
+        from strive.sim.noise import noise_config
+
+        base, ablation = _split_name(check_option(policy, "policy", run_names(POLICIES, ABLATIONS)))
+        cfg = self.config
+        factory = cfg.vlm_factory
+        if base != "frontier" and factory is None:
+            raise ConfigurationError(f"vlm_factory is needed to run {policy!r}")
+        vlm = (
+            None
+            if base == "frontier" or factory is None
+            else factory(cfg.vlm, model=cfg.model, base_url=cfg.base_url)
+        )
+        pcfg = PolicyConfig(max_steps=cfg.max_steps, success_distance_m=cfg.success_distance_m)
+        return run_episode(
+            self.house,
+            self.episode,
+            policy=base,
+            vlm=vlm,
+            detector=cfg.detector,
+            seed=self.spec.seed,
+            config=pcfg if ablation is None else ablation_config(pcfg, ablation),
+            gt_map=self.gt_map,
+            noise=noise_config(cfg.noise),
+        )
+
+
+def stored_episode(
+    eval_dir: str | os.PathLike[str],
+    index: int,
+    *,
+    vlm_factory: VLMFactory | None = None,
+    statistics: StatisticsInfo | None = None,
+) -> StoredEpisode:
+    """Episode ``index`` of the evaluation stored in ``eval_dir``, to run again.
+
+    The episode is drawn from ``settings.json`` exactly as the run drew it: same houses,
+    statistics split, difficulty, seeds and settings. ``vlm_factory`` and ``statistics``
+    are what :class:`EvalConfig` takes (the CLI passes :func:`strive.vlm.make_vlm` and
+    :func:`strive.vlm.stats.statistics_info`).
+
+    Raises
+    ------
+    FileFormatError
+        ``eval_dir`` has no readable ``settings.json``.
+    ConfigurationError
+        ``statistics`` are not the statistics the run used (their hash differs), so the
+        houses it could draw would differ.
+    InputError
+        ``index`` is not an episode of the run.
+    """
+    from strive.sim.world import ground_truth_map
+
+    folder = Path(eval_dir)
+    path = folder / "settings.json"
+    try:
+        settings = json.loads(path.read_text("utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise FileFormatError(f"{path}: cannot read the run's settings ({exc})") from None
+    records = [r for r in load_records(folder / "episodes.jsonl") if "skipped" not in r]
+    indices = {int(r["index"]) for r in records}
+    index = check_int(index, "index", minimum=0)
+    if index not in indices:
+        raise InputError(
+            f"index: episode {index} has no record in {folder / 'episodes.jsonl'}"
+            f" ({len(indices)} episodes stored)"
+        )
+    stored_hash = settings.get("stats_sha256")
+    if stored_hash is not None and (statistics is None or statistics.sha256 != stored_hash):
+        got = None if statistics is None else statistics.sha256
+        raise ConfigurationError(
+            f"statistics: the run used statistics {stored_hash[:12]}, given {str(got)[:12]}"
+        )
+    vlm = str(settings.get("vlm", "offline"))
+    cfg = EvalConfig(
+        episodes=index + 1,
+        # which policies run does not change the draw; without a factory only frontier can
+        policies=POLICIES if vlm_factory is not None else ("frontier",),
+        detector=settings["detector"],
+        noise=settings["noise"],
+        difficulty=settings["difficulty"],
+        seed=int(settings["seed"]),
+        vlm=vlm,
+        # the offline reasoner's recorded model name is its default
+        model=None if vlm == "offline" else settings.get("model"),
+        base_url=settings.get("base_url"),
+        max_steps=int(settings["max_steps"]),
+        success_distance_m=float(settings["success_distance_m"]),
+        vlm_factory=vlm_factory,
+        statistics=statistics,
+    ).validate()
+    houses = tuple(settings["houses"] or ())
+    source = (
+        HouseSource(paths=houses)
+        if houses
+        else HouseSource(
+            paths=(),
+            procedural_houses=int(settings["procedural_houses"]),
+            procedural_rooms=tuple(settings["procedural_rooms"]),
+        )
+    )
+    specs = make_episode_specs(
+        source.count(), episodes=index + 1, seed=cfg.seed, houses=eligible_houses(source, cfg)
+    )
+    spec = specs[index]
+    house = source.load(spec.house_index)
+    gt = ground_truth_map(house)
+    episode = _episode_for(house, spec, gt, cfg)
+    return StoredEpisode(
+        index=index,
+        spec=spec,
+        house=house,
+        episode=episode,
+        gt_map=gt,
+        config=cfg,
+        records={str(r["policy"]): r for r in records if int(r["index"]) == index},
+    )
 
 
 _OUTPUTS = ("episodes.jsonl", "summary.json", "summary.png", "settings.json")
