@@ -33,27 +33,18 @@ ROOT = Path(__file__).resolve().parents[1]
 #: What each development step changed and why (keyed by the --change label).
 CHANGES: dict[str, tuple[str, str]] = {
     "previous": (
-        "the previous page's code (main at 1edf8eb): `strive` rerun with the command above",
-        "the starting point; the rerun reproduces the previous page's `strive` row exactly",
+        "the previous page's code (main at 70d6efd) and its run of the command above",
+        "the starting point",
     ),
-    "room-context": (
-        "the verifier is told the candidate's room (`strive.policy.room_context`: the labels "
-        "of the objects the agent's room layer places in the object's room), not the agent's "
-        "room; the map update is faster (float32, rays cached per camera tilt) with the same "
-        "carving. `viewpoint` and the ablations verify too, so they move with it; "
-        "`frontier` does not verify, and its row is the previous page's to the printed digits",
-        "in episode 13 the verifier turned down the toilet at multi-view confidence 0.82: it "
-        "was seen through a door, and the context it was sent was the agent's room "
-        "(P(toilet) = 0.02)",
-    ),
-    "stay-in-room": (
-        "the room being explored is the start room, then the room chosen last "
-        "(`PolicyConfig.stay_in_room`): a viewpoint at its border that the room layer puts in "
-        "the next room no longer carries the agent on, so the room is finished and the next "
-        "room is a decision; this is the code of the final run (`viewpoint` and `frontier` do "
-        "not use the rule: their records are the room-context run's, resumed into this folder)",
-        "7 of 16 `strive` episodes made no room decision: border viewpoints led the agent from "
-        "room to room",
+    "retry-rejected": (
+        "a candidate that verification rejected is verified once more when new frames have "
+        "raised its multi-view confidence by 0.15 (`PolicyConfig.rejected_retry_gain`); a "
+        "second rejection is final. This is the code of the final run. `frontier` and "
+        "`strive-no_verification` never reject a candidate, so their records are the previous "
+        "run's, copied into this folder",
+        "on procedural development houses the verifier turned down a true bed at multi-view "
+        "confidence 0.46 (after its first views) and a true sofa at 0.63 (on a room context "
+        "of `toilet`), and a rejection was final: the agent never went back to them",
     ),
 }
 
