@@ -285,7 +285,7 @@ def _reading(rows: dict[str, Any], recs: list[dict[str, Any]]) -> list[str]:
     st = rows.get("strive")
     if not st:
         return []
-    by: dict[str, dict[int, dict[str, Any]]] = {}
+    by: dict[str, dict[int, dict[str, Any]]] = {n: {} for n in rows}  # the tables' order
     for r in recs:
         by.setdefault(r["policy"], {})[int(r["index"])] = r
     s_recs = list(by.get("strive", {}).values())
