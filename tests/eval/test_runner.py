@@ -261,6 +261,4 @@ def test_a_stored_episode_reruns_as_it_was_run(tmp_path: Path) -> None:
     settings["stats_sha256"] = "ab" * 32
     (tmp_path / "settings.json").write_text(json.dumps(settings))
     with pytest.raises(ConfigurationError, match="statistics: the run used statistics abab"):
-        stored_episode(
-            tmp_path, records[0]["index"], statistics=StatisticsInfo(sha256="cd" * 32)
-        )
+        stored_episode(tmp_path, records[0]["index"], statistics=StatisticsInfo(sha256="cd" * 32))
