@@ -17,26 +17,24 @@ def _script() -> ModuleType:
     return load_script("audit_decisions")
 
 
+def _room(informative: bool, chosen: bool, nearest: bool, same: bool) -> dict[str, object]:
+    return {
+        "kind": "next_room",
+        "informative": informative,
+        "chosen_holds": chosen,
+        "nearest_holds": nearest,
+        "chosen_is_nearest": same,
+    }
+
+
 def test_the_counts_follow_the_scored_decisions() -> None:
     episodes = [
         {
             "index": 0,
             "reproduced": True,
             "decisions": [
-                {
-                    "kind": "next_room",
-                    "informative": True,
-                    "chosen_holds": True,
-                    "nearest_holds": False,
-                    "chosen_is_nearest": False,
-                },
-                {
-                    "kind": "next_room",
-                    "informative": False,
-                    "chosen_holds": False,
-                    "nearest_holds": False,
-                    "chosen_is_nearest": True,
-                },
+                _room(True, True, False, False),
+                _room(False, False, False, True),
                 {"kind": "early_stop", "holds_target": True, "kept": False},
                 {"kind": "verify", "true_target": True, "accepted": False},
             ],
@@ -45,13 +43,7 @@ def test_the_counts_follow_the_scored_decisions() -> None:
             "index": 3,
             "reproduced": False,
             "decisions": [
-                {
-                    "kind": "next_room",
-                    "informative": True,
-                    "chosen_holds": True,
-                    "nearest_holds": True,
-                    "chosen_is_nearest": True,
-                },
+                _room(True, True, True, True),
                 {"kind": "early_stop", "holds_target": False, "kept": True},
                 {"kind": "verify", "true_target": True, "accepted": True},
                 {"kind": "reverify", "true_target": False, "accepted": False},
