@@ -36,7 +36,7 @@ from strive.core.defaults import SUCCESS_DISTANCE_M
 from strive.core.errors import ConfigurationError, FileFormatError, InputError
 from strive.core.graph import atomic_write_text
 from strive.core.split import StatisticsInfo
-from strive.eval.episode import DETECTOR_PROFILES, DetectorProfile, run_episode
+from strive.eval.episode import DETECTOR_PROFILES, DetectorProfile, EpisodeOutcome, run_episode
 from strive.eval.metrics import aggregate, bootstrap_ci, mcnemar_exact, median
 from strive.policy import POLICIES, PolicyConfig, PolicyName
 from strive.protocols import VLMFactory
@@ -418,7 +418,6 @@ def _run_shard(
         if factory is None
         else factory(config.vlm, model=config.model, base_url=config.base_url)
     )
-    pcfg = PolicyConfig(max_steps=config.max_steps, success_distance_m=config.success_distance_m)
     noise = noise_config(config.noise)
     for spec in specs:
         episode = None
@@ -436,19 +435,35 @@ def _run_shard(
                     "skipped": f"no {config.difficulty} episode with a reachable target category",
                 }
                 continue
-            base, ablation = _split_name(name)
-            outcome = run_episode(
-                house,
-                episode,
-                policy=base,
-                vlm=vlm,
-                detector=config.detector,
-                seed=spec.seed,
-                config=pcfg if ablation is None else ablation_config(pcfg, ablation),
-                gt_map=gt,
-                noise=noise,
-            )
+            outcome = _run_named(house, episode, gt, spec, name, config, vlm, noise)
             yield {"index": spec.index, **where, **outcome.record, "policy": name}
+
+
+def _run_named(
+    house: Any,
+    episode: Any,
+    gt: Any,
+    spec: EpisodeSpec,
+    name: str,
+    config: EvalConfig,
+    vlm: Any,
+    noise: Any,
+) -> EpisodeOutcome:
+    """Run the run name ``name`` (``strive-no_<ablation>``: ``strive`` with
+    :func:`ablation_config`) on one drawn episode with the run's settings."""
+    base, ablation = _split_name(name)
+    pcfg = PolicyConfig(max_steps=config.max_steps, success_distance_m=config.success_distance_m)
+    return run_episode(
+        house,
+        episode,
+        policy=base,
+        vlm=vlm,
+        detector=config.detector,
+        seed=spec.seed,
+        config=pcfg if ablation is None else ablation_config(pcfg, ablation),
+        gt_map=gt,
+        noise=noise,
+    )
 
 
 def _shard_list(
@@ -570,32 +585,30 @@ class StoredEpisode:
     config: EvalConfig
     records: dict[str, dict[str, Any]]
 
-    def run(self, policy: str = "strive") -> Any:
+    def run(self, policy: str = "strive") -> EpisodeOutcome:
         """Run ``policy`` (a run name: ``strive``, ``strive-no_<ablation>``, ...) on the
-        episode as the evaluation ran it; returns the :class:`EpisodeOutcome`."""
+        episode as the evaluation ran it."""
         from strive.sim.noise import noise_config
 
-        base, ablation = _split_name(check_option(policy, "policy", run_names(POLICIES, ABLATIONS)))
+        name = check_option(policy, "policy", run_names(POLICIES, ABLATIONS))
         cfg = self.config
         factory = cfg.vlm_factory
-        if base != "frontier" and factory is None:
+        if name != "frontier" and factory is None:
             raise ConfigurationError(f"vlm_factory is needed to run {policy!r}")
         vlm = (
             None
-            if base == "frontier" or factory is None
+            if name == "frontier" or factory is None
             else factory(cfg.vlm, model=cfg.model, base_url=cfg.base_url)
         )
-        pcfg = PolicyConfig(max_steps=cfg.max_steps, success_distance_m=cfg.success_distance_m)
-        return run_episode(
+        return _run_named(
             self.house,
             self.episode,
-            policy=base,
-            vlm=vlm,
-            detector=cfg.detector,
-            seed=self.spec.seed,
-            config=pcfg if ablation is None else ablation_config(pcfg, ablation),
-            gt_map=self.gt_map,
-            noise=noise_config(cfg.noise),
+            self.gt_map,
+            self.spec,
+            name,
+            cfg,
+            vlm,
+            noise_config(cfg.noise),
         )
 
 

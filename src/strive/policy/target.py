@@ -296,8 +296,8 @@ class TargetBook:
             if step - s < config.retry_after_steps
         }
         best: tuple[float, int] | None = None
-        cands = list(builder.target_candidates(self.target))
-        for nid in cands + sorted(retry.difference(cands)):
+        # the builder's candidates are never rejected; the ones to verify again are
+        for nid in [*builder.target_candidates(self.target), *sorted(retry)]:
             if (nid in done and nid not in retry) or nid in waiting:
                 continue
             node = builder.object_node(nid)
