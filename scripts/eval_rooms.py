@@ -12,7 +12,7 @@ file, default all 220) and on synthetic office floors with perturbations (4 seed
 * ``reference``: the plain morphological pass (erosion seeds + distance-transform watershed,
   :func:`strive.bench.rooms_eval.reference_labels`);
 * ``paper``: the paper's method alone (dilation seeds + watershed, no merge,
-  ``RoomParams(merge_saddle_ratio=0)``);
+  ``RoomParams(merge_saddle_ratio=0, blob_max_area_m2=0)``);
 * ``default``: :func:`strive.layers.rooms.segment_occupancy` with the default parameters.
 
 ``--episodes N`` instead runs N simulated episodes (one per ProcTHOR multiroom house, frontier
@@ -68,7 +68,7 @@ def _method(params: RoomParams | None) -> Segmenter:
 
 METHODS: dict[str, Segmenter] = {
     "reference": reference_labels,
-    "paper": _method(RoomParams(merge_saddle_ratio=0)),
+    "paper": _method(RoomParams(merge_saddle_ratio=0, blob_max_area_m2=0)),
     "default": _method(None),
 }
 
@@ -78,6 +78,7 @@ SYNTHETIC: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "grey 0.05 m walls (anti-aliased)": ({"antialias": True, "wall_m": 0.05}, {}),
     "speckle 0.3 %": ({}, {"speckle": 0.003}),
     "ragged outlines + 3 boxes per office": ({}, {"jagged": 0.3, "furniture": 3}),
+    "free-standing tables (3 per office)": ({}, {"tables": 3}),
     "partial (60 % explored)": ({}, {"explored": 0.6}),
     "rotated 90°": ({}, {"rotate": 1}),
     "0.02 m/px (anti-aliased)": ({"resolution_m": 0.02, "antialias": True}, {}),

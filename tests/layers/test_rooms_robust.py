@@ -21,7 +21,7 @@ from strive.bench.rooms_eval import (
 )
 from strive.core.grid import GridSpec
 from strive.io.occupancy import classify_pixels
-from strive.layers.rooms import RoomSegmentation, segment_occupancy
+from strive.layers.rooms import RoomParams, RoomSegmentation, segment_occupancy
 
 
 def _segment(floor: SyntheticFloor) -> tuple[RoomSegmentation, np.ndarray]:
@@ -65,6 +65,43 @@ def test_ragged_furnished_offices_stay_apart(seed: int) -> None:
     rng = np.random.default_rng(seed)
     floor = perturb(synthetic_office(rng), rng, jagged=0.3, furniture=3)
     _check(floor, 0.9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_free_standing_tables_do_not_split_offices(seed: int) -> None:
+    # Three tables or desks in the middle of every office, 0.5 m or more from its walls: the
+    # passages around them are door-wide, and before the free-standing rule they split
+    # offices (F1 0.86-0.96 on these seeds).
+    rng = np.random.default_rng(seed)
+    floor = perturb(synthetic_office(rng), rng, tables=3)
+    assert (floor.image == 0).sum() > (
+        synthetic_office(np.random.default_rng(seed)).image == 0
+    ).sum()
+    s = _check(floor, 0.99)
+    assert s["n_pred"] == s["n_gt"]
+
+
+def test_free_standing_rule_keeps_wall_pieces_and_can_be_disabled() -> None:
+    rng = np.random.default_rng(1)
+    floor = perturb(synthetic_office(rng), rng, tables=3)
+    occ, free = classify_pixels(floor.image, occupied_thresh=0.65, free_thresh=5.5 / 255)
+    spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=floor.resolution_m, shape=occ.shape)
+    off = segment_occupancy(occ, free, spec, params=RoomParams(blob_max_area_m2=0))
+    assert score_segmentation(off.labels, floor.gt_labels)["f1"] < 0.99
+    # A 2 m x 0.1 m piece of wall standing alone (between two doors) is too thin to be
+    # furniture, and a box touching a wall is part of it: neither becomes passable.
+    occ2 = np.zeros((80, 120), dtype=bool)
+    occ2[[0, -1], :] = True
+    occ2[:, [0, -1]] = True
+    occ2[10:50, 60:62] = True  # a lone wall piece, 2.0 m x 0.1 m
+    occ2[1:20, 20:40] = True  # a 1 m x 1 m cabinet against the top wall
+    occ2[30:50, 20:40] = True  # a free-standing 1 m x 1 m table
+    from strive.layers.rooms import _free_standing
+
+    spec2 = GridSpec(origin_xy=(0.0, 0.0), resolution_m=0.05, shape=occ2.shape)
+    blobs = _free_standing(occ2, spec2, RoomParams())
+    assert blobs[30:50, 20:40].all()
+    assert blobs.sum() == 400
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -605,14 +605,15 @@ def perturb(
     *,
     speckle: float = 0.0,
     furniture: int = 0,
+    tables: int = 0,
     explored: float = 1.0,
     rotate: Literal[0, 1, 2, 3] = 0,
     jagged: float = 0.0,
 ) -> SyntheticFloor:
     """A perturbed copy of ``floor``.
 
-    Furniture, ragged outlines, speckle, the unexplored part and the rotation are applied in
-    that order; the ground truth keeps only the pixels that are still free.
+    Furniture, tables, ragged outlines, speckle, the unexplored part and the rotation are
+    applied in that order; the ground truth keeps only the pixels that are still free.
 
     Parameters
     ----------
@@ -622,6 +623,10 @@ def perturb(
     furniture : int
         Boxes of 0.4–0.8 m × 0.5–1.2 m placed against the walls of every room (away from its
         door), occupied.
+    tables : int
+        Free-standing boxes of 0.6–1.4 m × 0.6–1.6 m per room, at least 0.5 m from its walls
+        and 0.3 m from each other (tables, desks, cabinets in the middle of an office),
+        occupied. They narrow the free space inside a room to passages no wider than a door.
     explored : float
         Share of the floor's width that has been mapped; the rest is unknown (a partial map).
     rotate : {0, 1, 2, 3}
@@ -657,6 +662,29 @@ def perturb(
                 c = int(rng.integers(c0, c1 - w)) if edge < 2 else c0 if edge == 2 else c1 - w
                 if door_zone[r : r + h, c : c + w].any():
                     continue
+                img[r : r + h, c : c + w] = 0
+    if tables:
+        clear = int(round(0.5 / res))
+        apart = int(round(0.3 / res))
+        for lab in np.unique(gt[gt > 0]).tolist()[:-1]:  # the corridor stays clear
+            rr, cc = np.nonzero(gt == lab)
+            r0, r1 = rr.min() + clear, rr.max() + 1 - clear
+            c0, c1 = cc.min() + clear, cc.max() + 1 - clear
+            taken = np.zeros(img.shape, dtype=bool)
+            for _ in range(tables):
+                h = int(rng.uniform(0.6, 1.4) / res)
+                w = int(rng.uniform(0.6, 1.6) / res)
+                if r1 - r0 <= h or c1 - c0 <= w:
+                    continue
+                r = int(rng.integers(r0, r1 - h + 1))
+                c = int(rng.integers(c0, c1 - w + 1))
+                box = (
+                    slice(max(r - apart, 0), r + h + apart),
+                    slice(max(c - apart, 0), c + w + apart),
+                )
+                if taken[box].any():
+                    continue
+                taken[r : r + h, c : c + w] = True
                 img[r : r + h, c : c + w] = 0
     free = img >= 250
     if jagged > 0:

@@ -22,7 +22,9 @@ Reading of "new small component" used here (documented because the paper leaves 
 
 The watershed then runs on the negated distance transform inside the free space with the seeds as
 markers, so the boundaries between rooms fall on the narrowest part of the free space (doorways).
-Segments under ``min_room_area_m2`` join a neighbour. Then, on occupancy maps, neighbours are
+Segments under ``min_room_area_m2`` join a neighbour. On occupancy maps, free-standing
+furniture (compact blobs clear of the walls, :class:`RoomParams` ``blob_max_area_m2``) is
+passable, so a table cannot split the room it stands in. Then, on occupancy maps, neighbours are
 merged when the widest passage between them is not clearly narrower than the narrower of the two
 (the relative-width merge, :class:`RoomParams` ``merge_saddle_ratio``); on maps with a wall model
 (the 2.5-D map), neighbours whose shared border is as wide as the smaller one (L-shaped rooms,
@@ -272,6 +274,23 @@ class RoomParams(FrozenModel):
     Off by default (0): it suits maps whose furniture is solid blobs (rasterised ProcTHOR),
     but on real robot maps, where clutter is thick and walls are broken, it merges most of a
     floor (docs/rooms.md)."""
+    blob_max_area_m2: NonNegFloat = 3.0
+    """Occupancy input only (0 disables): an occupied blob is *free-standing furniture* (a
+    table, a desk, a cabinet in the middle of a room) when it is a component of at most this
+    area that fills at least half of its bounding box (a compact blob, not a line or an L of
+    wall), whose box is at most ``blob_max_side_m`` long and at least ``blob_min_side_m`` wide,
+    and that keeps ``blob_gap_m`` of clearance from every other occupied cell. Such blobs are
+    passable for the seeds and the watershed, like speckle, so they cannot split the room they
+    stand in, and they are never labelled. Furniture against a wall is part of the wall and
+    still counts as wall."""
+    blob_max_side_m: PosFloat = 2.5
+    """Longest side of a free-standing blob's bounding box (see ``blob_max_area_m2``)."""
+    blob_min_side_m: NonNegFloat = 0.3
+    """Shortest side of a free-standing blob's bounding box: thinner blobs may be pieces of
+    a broken wall (see ``blob_max_area_m2``)."""
+    blob_gap_m: NonNegFloat = 0.15
+    """Clearance a free-standing blob keeps from every other occupied cell (see
+    ``blob_max_area_m2``); a blob closer than this to a wall may be part of it."""
     wall_bridge_m: PosFloat = 3.0
     """Longest wall stretch hidden behind furniture that the furniture filter restores."""
     door_wall_run_m: PosFloat = 0.2
@@ -1443,10 +1462,11 @@ def segment_occupancy(
 ) -> RoomSegmentation:
     """Segment a robot occupancy map (unknown = neither occupied nor free) into rooms.
 
-    Occupied blobs up to ``speckle_max_area_m2`` (speckle) and unknown pockets whose neighbours
-    are all free, up to ``fill_unknown_max_area_m2`` and ``fill_unknown_max_side_m`` (sensor
-    dropouts), are passable for the seeds and the watershed; every other occupied cell is a wall
-    and every other unknown cell is background. Only free cells are labelled, and rooms under
+    Occupied blobs up to ``speckle_max_area_m2`` (speckle), free-standing furniture
+    (``blob_max_area_m2``) and unknown pockets whose neighbours are all free, up to
+    ``fill_unknown_max_area_m2`` and ``fill_unknown_max_side_m`` (sensor dropouts), are passable
+    for the seeds and the watershed; every other occupied cell is a wall and every other unknown
+    cell is background. Only free cells are labelled, and rooms under
     ``min_room_area_m2`` of free cells are dropped.
 
     Parameters
@@ -1467,9 +1487,12 @@ def segment_occupancy(
     occ = _grid(occupied, "occupied", spec, bool)
     fr = _grid(free, "free", spec, bool) & ~occ
     wall = _remove_small(occ, _area_px(p.speckle_max_area_m2, spec), connectivity=8)
+    if p.blob_max_area_m2 > 0:
+        wall = wall & ~_free_standing(wall, spec, p)
     thin = _thin_walls(wall, spec, p) if p.furniture_min_width_m > 0 else None
-    # Speckle and small unknown dropouts surrounded by free space are passable (they must not
-    # split a room), but only free cells are ever labelled: unknown never becomes a room.
+    # Speckle, free-standing furniture and small unknown dropouts surrounded by free space are
+    # passable (they must not split a room), but only free cells are ever labelled: unknown
+    # never becomes a room.
     speckle = occ & ~wall
     dropout = _free_pockets(
         fr | speckle,
@@ -1481,6 +1504,38 @@ def segment_occupancy(
     labels = _segment_labels(wall, fr | passable, spec, p, thin, occupancy=True)
     labels[passable] = 0
     return _finish(labels, spec, min_px=_area_px(p.min_room_area_m2, spec))
+
+
+def _free_standing(wall: NDArray[np.bool_], spec: GridSpec, p: RoomParams) -> NDArray[np.bool_]:
+    """The cells of the free-standing furniture blobs of ``wall`` (:class:`RoomParams`
+    ``blob_max_area_m2``): compact components (8-connected) that fit the size window and
+    keep ``blob_gap_m`` clear of every other occupied cell."""
+    import cv2
+
+    parts = _small_parts(wall, _area_px(p.blob_max_area_m2, spec), connectivity=8)
+    if parts.cells.size == 0:
+        return np.zeros_like(wall)
+    res = float(spec.resolution_m)
+    r0, r1, c0, c1 = parts.box
+    long_side = np.maximum(r1 - r0, c1 - c0) * res
+    short_side = np.minimum(r1 - r0, c1 - c0) * res
+    area = np.bincount(parts.cell_labels, minlength=parts.chosen.size)
+    box_area = np.maximum((r1 - r0) * (c1 - c0), 1)
+    ok = (
+        parts.inner()
+        & (long_side <= p.blob_max_side_m + 1e-9)
+        & (short_side >= p.blob_min_side_m - 1e-9)
+        & (2 * area >= box_area)
+    )
+    blobs = parts.take(ok)
+    if p.blob_gap_m > 0 and blobs.any():
+        k = 2 * max(int(round(p.blob_gap_m / res)), 1) + 1
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+        near = cv2.dilate((wall & ~blobs).view(np.uint8), disc).view(bool) & blobs
+        if near.any():
+            ok[_unique(parts.labels[near]).astype(np.intp)] = False
+            blobs = parts.take(ok)
+    return blobs
 
 
 def _free_pockets(
