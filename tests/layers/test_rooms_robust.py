@@ -102,6 +102,13 @@ def test_free_standing_rule_keeps_wall_pieces_and_can_be_disabled() -> None:
     blobs = _free_standing(occ2, spec2, RoomParams())
     assert blobs[30:50, 20:40].all()
     assert blobs.sum() == 400
+    # A chair 0.1 m from the table: the two form a group, both free-standing.
+    occ2[30:39, 42:51] = True
+    blobs = _free_standing(occ2, spec2, RoomParams())
+    assert blobs[30:50, 20:40].all()
+    assert blobs[30:39, 42:51].all()
+    assert not blobs[10:50, 60:62].any()
+    assert not blobs[1:20, 20:40].any()
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -279,10 +279,12 @@ class RoomParams(FrozenModel):
     table, a desk, a cabinet in the middle of a room) when it is a component of at most this
     area that fills at least half of its bounding box (a compact blob, not a line or an L of
     wall), whose box is at most ``blob_max_side_m`` long and at least ``blob_min_side_m`` wide,
-    and that keeps ``blob_gap_m`` of clearance from every other occupied cell. Such blobs are
-    passable for the seeds and the watershed, like speckle, so they cannot split the room they
-    stand in, and they are never labelled. Furniture against a wall is part of the wall and
-    still counts as wall."""
+    and that keeps ``blob_gap_m`` of clearance from every occupied cell that is not itself such
+    a blob (so a table with chairs close around it counts as a group). Such blobs are passable
+    for the seeds and the watershed, like speckle, so they cannot split the room they stand in,
+    and they are never labelled. Furniture against a wall is part of the wall and still counts
+    as wall. A piece of wall at least ``blob_min_side_m`` thick, at most ``blob_max_side_m``
+    long and standing clear of all other walls would be taken for furniture."""
     blob_max_side_m: PosFloat = 2.5
     """Longest side of a free-standing blob's bounding box (see ``blob_max_area_m2``)."""
     blob_min_side_m: NonNegFloat = 0.3
@@ -1509,7 +1511,7 @@ def segment_occupancy(
 def _free_standing(wall: NDArray[np.bool_], spec: GridSpec, p: RoomParams) -> NDArray[np.bool_]:
     """The cells of the free-standing furniture blobs of ``wall`` (:class:`RoomParams`
     ``blob_max_area_m2``): compact components (8-connected) that fit the size window and
-    keep ``blob_gap_m`` clear of every other occupied cell."""
+    keep ``blob_gap_m`` clear of every occupied cell that is not such a blob itself."""
     import cv2
 
     parts = _small_parts(wall, _area_px(p.blob_max_area_m2, spec), connectivity=8)
