@@ -184,3 +184,40 @@ def test_property_rotation_by_quarter_turns_keeps_the_partition(seed: int, k: in
     assert s["f1"] == 1.0
     assert s["recall"] > 0.99
     assert s["precision"] > 0.99
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    st.floats(3.0, 8.0),
+    st.floats(3.0, 8.0),
+    st.lists(
+        st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0.3, 1.5), st.floats(0.3, 1.5)),
+        min_size=1,
+        max_size=4,
+    ),
+)
+def test_property_free_standing_tables_never_split_a_room(
+    w_m: float, h_m: float, tables: list[tuple[float, float, float, float]]
+) -> None:
+    # One closed rectangular room; tables at least 0.5 m from its walls. With the rule it
+    # stays one room whatever the tables do to its free space; the tables are never labelled.
+    res = 0.05
+    h, w = int(h_m / res) + 4, int(w_m / res) + 4
+    occ = np.zeros((h, w), dtype=bool)
+    occ[:2, :] = occ[-2:, :] = True
+    occ[:, :2] = occ[:, -2:] = True
+    clear = int(0.5 / res) + 2
+    for fx, fy, tw, th in tables:
+        a, b = int(th / res), int(tw / res)
+        if h - 2 * clear <= a or w - 2 * clear <= b:
+            continue
+        r = clear + int(fy * (h - 2 * clear - a))
+        c = clear + int(fx * (w - 2 * clear - b))
+        occ[r : r + a, c : c + b] = True
+    free = ~occ
+    free[:2, :] = free[-2:, :] = False
+    free[:, :2] = free[:, -2:] = False
+    spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=res, shape=occ.shape)
+    seg = segment_occupancy(occ, free, spec)
+    assert len(seg.rooms) == 1
+    assert not seg.labels[occ].any()
