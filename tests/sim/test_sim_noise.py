@@ -100,6 +100,21 @@ def test_depth_dropout_at_edges_speckle_and_dark_surfaces() -> None:
     assert dark == pytest.approx(0.6, abs=0.1)
 
 
+def test_depth_noise_of_a_strided_view_equals_that_of_its_copy() -> None:
+    # The input may be any float array view (a transposed or cropped image): same draws, same
+    # result, the input untouched.
+    base = np.random.default_rng(1).uniform(0.5, 6.0, size=(80, 120)).astype(np.float32)
+    base[5:15, 20:30] = 0.0
+    view = base.T[::2]
+    before = view.copy()
+    a = apply_depth_noise(view, None, model=DepthModel(), rng=np.random.default_rng(9))
+    b = apply_depth_noise(view.copy(), None, model=DepthModel(), rng=np.random.default_rng(9))
+    assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
+    assert np.array_equal(view, before)
+    assert a.dtype == np.float32
+    assert a.shape == view.shape
+
+
 def _house():
     bed = obj(1, "Bed", (5.0, 2.0, 0.3), (1.4, 2.0, 0.6))
     return box_house(8.0, 4.0, objects=(bed,))

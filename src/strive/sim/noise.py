@@ -209,7 +209,9 @@ def apply_depth_noise(
     -------
     ndarray of float32, shape (H, W)
     """
-    d = np.asarray(depth, dtype=np.float32)
+    import cv2  # its masked copies, absolute differences and scalar maxima are 3-8x numpy's
+
+    d = np.ascontiguousarray(depth, dtype=np.float32)
     # axial noise: out = d + N(0, 1) · (a + b (d − z0)²), with few full-frame temporaries
     sigma = d - np.float32(model.sigma_z0_m)
     np.square(sigma, out=sigma)
@@ -222,9 +224,10 @@ def apply_depth_noise(
         # step = max(quantum, c · d²); out = rint(out / step) · step
         step = np.square(d)
         step *= np.float32(model.quantisation_per_m)
-        np.maximum(step, np.float32(model.quantum_m), out=step)
+        # the float32 value of each bound, as a double for OpenCV (same result as np.maximum)
+        step = cv2.max(step, float(np.float32(model.quantum_m)), dst=step)
         if model.quantum_m < 1e-6:  # else the quantum already keeps the step >= 1e-6
-            np.maximum(step, np.float32(1e-6), out=step)
+            step = cv2.max(step, float(np.float32(1e-6)), dst=step)
         out /= step
         np.rint(out, out=out)
         out *= step
@@ -236,8 +239,8 @@ def apply_depth_noise(
         drop |= u < np.float32(model.speckle_dropout)
     if model.edge_dropout > 0:
         jump = np.zeros(d.shape, dtype=bool)
-        dv = np.abs(np.diff(d, axis=0)) > model.edge_jump_m
-        dh = np.abs(np.diff(d, axis=1)) > model.edge_jump_m
+        dv = cv2.absdiff(d[1:], d[:-1]) > model.edge_jump_m
+        dh = cv2.absdiff(d[:, 1:], d[:, :-1]) > model.edge_jump_m
         jump[1:, :] |= dv
         jump[:-1, :] |= dv
         jump[:, 1:] |= dh
@@ -248,5 +251,5 @@ def apply_depth_noise(
         for k in sorted(dark_ids):
             if rng.random() < model.dark_surface_dropout:
                 drop |= instance_ids == k
-    np.copyto(out, np.float32(0.0), where=drop)
+    cv2.copyTo(np.zeros_like(out), drop.view(np.uint8), out)  # out[drop] = 0, in place
     return out
