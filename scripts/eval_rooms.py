@@ -7,7 +7,9 @@ Usage::
 
 The first form scores three methods on the ROSE² real robot maps (all 20, and the 5 full maps
 alone), on the ProcTHOR rasterisations without and with furniture (``--limit`` houses per
-file, default all 220) and on synthetic office floors with perturbations (4 seeds each):
+file, default all 220), on two-wing office floors of about 45 rooms bare and furnished
+(``synthetic_wing_floor``, 4 seeds each) and on synthetic office floors with perturbations (4
+seeds each):
 
 * ``reference``: the plain morphological pass (erosion seeds + distance-transform watershed,
   :func:`strive.bench.rooms_eval.reference_labels`);
@@ -51,6 +53,7 @@ from strive.bench.rooms_eval import (
     reference_labels,
     shared_data_dir,
     synthetic_office,
+    synthetic_wing_floor,
 )
 from strive.core.grid import GridSpec
 from strive.io.occupancy import classify_pixels
@@ -101,6 +104,21 @@ def synthetic_maps(case: str, seeds: int = 4) -> list[_Map]:
         occ, free = classify_pixels(f.image, occupied_thresh=0.65, free_thresh=5.5 / 255)
         spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=f.resolution_m, shape=occ.shape)
         out.append(_Map(f"{case}/{seed}", occ, free, f.gt_labels, spec))
+    return out
+
+
+def wing_maps(furnished: bool, seeds: int = 4) -> list[_Map]:
+    """The two-wing office floors (``synthetic_wing_floor``), black outside."""
+    out = []
+    for seed in range(seeds):
+        f = synthetic_wing_floor(np.random.default_rng(seed), furnished=furnished)
+        occ, free = classify_pixels(f.image, occupied_thresh=0.65, free_thresh=5.5 / 255)
+        spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=f.resolution_m, shape=occ.shape)
+        out.append(
+            _Map(
+                f"wing/{'furnished' if furnished else 'bare'}/{seed}", occ, free, f.gt_labels, spec
+            )
+        )
     return out
 
 
@@ -165,6 +183,8 @@ def main_maps(args: argparse.Namespace) -> dict[str, Any]:
         ("ROSE² 5 full maps", full),
         ("ProcTHOR bare", procthor_maps(False, args.limit)),
         ("ProcTHOR furnished", procthor_maps(True, args.limit)),
+        ("two-wing floors bare", wing_maps(False)),
+        ("two-wing floors furnished", wing_maps(True)),
     ]
     print("| maps | n | method | recall % | precision % | matched-IoU F1 % | seconds |")
     print("|---|---|---|---|---|---|---|")

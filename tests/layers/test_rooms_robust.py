@@ -18,6 +18,7 @@ from strive.bench.rooms_eval import (
     perturb,
     score_segmentation,
     synthetic_office,
+    synthetic_wing_floor,
 )
 from strive.core.grid import GridSpec
 from strive.io.occupancy import classify_pixels
@@ -109,6 +110,21 @@ def test_free_standing_rule_keeps_wall_pieces_and_can_be_disabled() -> None:
     assert blobs[30:39, 42:51].all()
     assert not blobs[10:50, 60:62].any()
     assert not blobs[1:20, 20:40].any()
+
+
+@pytest.mark.parametrize("furnished", [False, True])
+def test_two_wing_office_floor(furnished: bool) -> None:
+    # About 45 offices along an L of two corridor wings, black outside; furnished: tables,
+    # cabinets and chairs in every office. Without the free-standing rule the furnished floor
+    # splits its offices (F1 0.6 on these seeds).
+    floor = synthetic_wing_floor(np.random.default_rng(1), furnished=furnished)
+    assert floor.gt_labels.max() >= 40
+    s = _check(floor, 0.9)
+    if furnished:
+        occ, free = classify_pixels(floor.image, occupied_thresh=0.65, free_thresh=5.5 / 255)
+        spec = GridSpec(origin_xy=(0.0, 0.0), resolution_m=floor.resolution_m, shape=occ.shape)
+        off = segment_occupancy(occ, free, spec, params=RoomParams(blob_max_area_m2=0))
+        assert score_segmentation(off.labels, floor.gt_labels)["f1"] < s["f1"] - 0.2
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -55,6 +55,7 @@ __all__ = [
     "score_segmentation",
     "shared_data_dir",
     "synthetic_office",
+    "synthetic_wing_floor",
 ]
 
 #: The three house files of the shared data, by short name.
@@ -597,6 +598,97 @@ def synthetic_office(
         img = np.asarray(cv2.resize(img, (w_, h), interpolation=cv2.INTER_AREA), np.uint8)
         gt = np.ascontiguousarray(gt[ss // 2 :: ss, ss // 2 :: ss][:h, :w_])
     return SyntheticFloor(image=img, gt_labels=gt, resolution_m=resolution_m)
+
+
+def synthetic_wing_floor(
+    rng: np.random.Generator,
+    *,
+    resolution_m: float = 0.05,
+    furnished: bool = False,
+    outside: int = 0,
+) -> SyntheticFloor:
+    """An L-shaped office floor: two corridor wings with rooms on both sides, about 40 rooms.
+
+    The corridor (1.6–2.6 m wide, one room in the ground truth) runs along the top wing and down
+    the left wing; offices 2.5–5 m wide (one in seven 7–10 m, a lab) and 4–6.5 m deep line both
+    sides of each wing, each with one 0.8–1.2 m door to the corridor; walls are 0.15 m. With
+    ``furnished`` every office gets 2–5 tables or cabinets of 0.5–1.6 m × 0.5–1.6 m at least
+    0.1 m from its walls (they may touch each other) and up to 7 chairs of 0.3 m: the furniture
+    of a furnished floor plan drawn in black. ``outside`` is the grey value around the building
+    (0 black, as many floor plans draw it, or 205 unknown). Free pixels are 254.
+    """
+    res = resolution_m
+
+    def px(m: float) -> int:
+        return int(round(m / res))
+
+    shape = (px(60.0), px(70.0))
+    img = np.full(shape, outside, np.uint8)
+    gt = np.zeros(shape, np.int32)
+    wall = 0.15
+    cw = float(rng.uniform(1.6, 2.6))
+    depth = float(rng.uniform(4.0, 6.5))
+    m0 = 2.0
+    ya0 = m0 + depth + 2 * wall  # the top wing: y in [ya0, ya1], x from xb0 to xa1
+    ya1 = ya0 + cw
+    xb0 = m0 + depth + 2 * wall  # the left wing: x in [xb0, xb1], y from ya1 to yb1
+    xb1 = xb0 + cw
+    xa1, yb1 = 62.0, 56.0
+    img[px(m0) : px(ya1 + 2 * wall + depth), px(m0) : px(xa1)] = 0
+    img[px(m0) : px(yb1), px(m0) : px(xb1 + 2 * wall + depth)] = 0
+    rooms: list[tuple[slice, slice]] = []
+    doors: list[tuple[slice, slice]] = []
+
+    def row(
+        lo: float, hi: float, a0: float, a1: float, along_x: bool, door: tuple[float, float]
+    ) -> None:
+        x = lo
+        while x < hi - 2.5:
+            w = float(rng.uniform(7.0, 10.0) if rng.random() < 1 / 7 else rng.uniform(2.5, 5.0))
+            w = min(w, hi - x)
+            dw = float(rng.uniform(0.8, 1.2))
+            d0 = x + float(rng.uniform(0.3, max(0.31, w - dw - 0.3)))
+            if along_x:
+                rooms.append((slice(px(a0), px(a1)), slice(px(x), px(x + w))))
+                doors.append((slice(px(door[0]), px(door[1])), slice(px(d0), px(d0 + dw))))
+            else:
+                rooms.append((slice(px(x), px(x + w)), slice(px(a0), px(a1))))
+                doors.append((slice(px(d0), px(d0 + dw)), slice(px(door[0]), px(door[1]))))
+            x += w + wall
+
+    row(xb0, xa1 - wall, m0, m0 + depth, True, (m0 + depth, ya0))
+    row(xb1 + wall, xa1 - wall, ya1 + wall, ya1 + wall + depth, True, (ya1, ya1 + wall))
+    row(ya1 + wall, yb1 - wall, m0, m0 + depth, False, (m0 + depth, xb0))
+    bottom = ya1 + 2 * wall + depth
+    row(bottom, yb1 - wall, xb1 + wall, xb1 + wall + depth, False, (xb1, xb1 + wall))
+    for k, (rs, cs) in enumerate(rooms, start=1):
+        img[rs, cs] = 254
+        gt[rs, cs] = k
+    corridor = len(rooms) + 1
+    for rs, cs in (
+        (slice(px(ya0), px(ya1)), slice(px(xb0), px(xa1 - wall))),
+        (slice(px(ya1), px(yb1 - wall)), slice(px(xb0), px(xb1))),
+    ):
+        img[rs, cs] = 254
+        gt[rs, cs] = corridor
+    for rs, cs in doors:
+        img[rs, cs] = 254
+    if furnished:
+        gap = max(px(0.1), 1)
+        for k in range(1, corridor):
+            rr, cc = np.nonzero(gt == k)
+            r0, r1, c0, c1 = rr.min() + gap, rr.max() - gap, cc.min() + gap, cc.max() - gap
+            for _ in range(int(rng.integers(2, 6))):
+                h, w = px(float(rng.uniform(0.5, 1.6))), px(float(rng.uniform(0.5, 1.6)))
+                if r1 - r0 <= h + 1 or c1 - c0 <= w + 1:
+                    continue
+                r, c = int(rng.integers(r0, r1 - h)), int(rng.integers(c0, c1 - w))
+                img[r : r + h, c : c + w] = 0
+            for _ in range(int(rng.integers(0, 8))):
+                r, c = int(rng.integers(r0, r1)), int(rng.integers(c0, c1))
+                img[r : r + px(0.3), c : c + px(0.3)] = 0
+    gt = np.where(img >= 250, gt, 0).astype(np.int32)
+    return SyntheticFloor(image=img, gt_labels=gt, resolution_m=res)
 
 
 def perturb(
