@@ -758,11 +758,11 @@ def perturb(
     if tables:
         clear = int(round(0.5 / res))
         apart = int(round(0.3 / res))
+        taken = np.zeros(img.shape, dtype=bool)
         for lab in np.unique(gt[gt > 0]).tolist()[:-1]:  # the corridor stays clear
             rr, cc = np.nonzero(gt == lab)
             r0, r1 = rr.min() + clear, rr.max() + 1 - clear
             c0, c1 = cc.min() + clear, cc.max() + 1 - clear
-            taken = np.zeros(img.shape, dtype=bool)
             for _ in range(tables):
                 h = int(rng.uniform(0.6, 1.4) / res)
                 w = int(rng.uniform(0.6, 1.6) / res)

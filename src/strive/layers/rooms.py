@@ -291,8 +291,8 @@ class RoomParams(FrozenModel):
     """Shortest side of a free-standing blob's bounding box: thinner blobs may be pieces of
     a broken wall (see ``blob_max_area_m2``)."""
     blob_gap_m: NonNegFloat = 0.15
-    """Clearance a free-standing blob keeps from every other occupied cell (see
-    ``blob_max_area_m2``); a blob closer than this to a wall may be part of it."""
+    """Clearance a free-standing blob keeps from every occupied cell that is not itself such a
+    blob (see ``blob_max_area_m2``); a blob closer than this to a wall may be part of it."""
     wall_bridge_m: PosFloat = 3.0
     """Longest wall stretch hidden behind furniture that the furniture filter restores."""
     door_wall_run_m: PosFloat = 0.2
@@ -439,20 +439,6 @@ def _small_parts(mask: NDArray[np.bool_], max_px: float, *, connectivity: int) -
     rows, cols = np.divmod(cells, w)
     box = _span_boxes(n, cell_labels, rows, cols, cols + 1, (h, w))
     return _Parts(lab, chosen, cells, cell_labels, box)
-
-
-def _remove_small(
-    mask: NDArray[np.bool_], max_px: float, *, connectivity: int
-) -> NDArray[np.bool_]:
-    """``mask`` without its components of at most ``max_px`` cells."""
-    if max_px < 1 or not mask.any():
-        return mask
-    parts = _small_parts(mask, max_px, connectivity=connectivity)
-    if parts.cells.size == 0:
-        return mask
-    out = mask.copy()
-    out.ravel()[parts.cells] = False
-    return out
 
 
 def _fill_small_holes(known: NDArray[np.bool_], max_px: float) -> NDArray[np.bool_]:
@@ -1488,9 +1474,16 @@ def segment_occupancy(
     p = _params(params)
     occ = _grid(occupied, "occupied", spec, bool)
     fr = _grid(free, "free", spec, bool) & ~occ
-    wall = _remove_small(occ, _area_px(p.speckle_max_area_m2, spec), connectivity=8)
+    # One labelling of the occupied components serves speckle and free-standing furniture.
+    speckle_px = _area_px(p.speckle_max_area_m2, spec)
+    blob_px = _area_px(p.blob_max_area_m2, spec)
+    parts = _small_parts(occ, max(speckle_px, blob_px), connectivity=8)
+    area = np.bincount(parts.cell_labels, minlength=parts.chosen.size)
+    speck = parts.chosen & (area <= speckle_px)
+    wall = occ.copy()
+    wall.ravel()[parts.cells[speck[parts.cell_labels]]] = False
     if p.blob_max_area_m2 > 0:
-        wall = wall & ~_free_standing(wall, spec, p)
+        wall &= ~_free_standing(wall, spec, p, parts=parts, candidates=parts.chosen & ~speck)
     thin = _thin_walls(wall, spec, p) if p.furniture_min_width_m > 0 else None
     # Speckle, free-standing furniture and small unknown dropouts surrounded by free space are
     # passable (they must not split a room), but only free cells are ever labelled: unknown
@@ -1508,13 +1501,28 @@ def segment_occupancy(
     return _finish(labels, spec, min_px=_area_px(p.min_room_area_m2, spec))
 
 
-def _free_standing(wall: NDArray[np.bool_], spec: GridSpec, p: RoomParams) -> NDArray[np.bool_]:
+def _free_standing(
+    wall: NDArray[np.bool_],
+    spec: GridSpec,
+    p: RoomParams,
+    *,
+    parts: _Parts | None = None,
+    candidates: NDArray[np.bool_] | None = None,
+) -> NDArray[np.bool_]:
     """The cells of the free-standing furniture blobs of ``wall`` (:class:`RoomParams`
     ``blob_max_area_m2``): compact components (8-connected) that fit the size window and
-    keep ``blob_gap_m`` clear of every occupied cell that is not such a blob itself."""
+    keep ``blob_gap_m`` clear of every occupied cell that is not such a blob itself.
+
+    ``parts`` (small components of a mask whose components in ``wall`` are the same) and
+    ``candidates`` (per label, those in ``wall``) save a labelling; by default ``wall`` is
+    labelled here."""
     import cv2
 
-    parts = _small_parts(wall, _area_px(p.blob_max_area_m2, spec), connectivity=8)
+    blob_px = _area_px(p.blob_max_area_m2, spec)
+    if parts is None:
+        parts = _small_parts(wall, blob_px, connectivity=8)
+    if candidates is None:
+        candidates = parts.chosen
     if parts.cells.size == 0:
         return np.zeros_like(wall)
     res = float(spec.resolution_m)
@@ -1524,7 +1532,9 @@ def _free_standing(wall: NDArray[np.bool_], spec: GridSpec, p: RoomParams) -> ND
     area = np.bincount(parts.cell_labels, minlength=parts.chosen.size)
     box_area = np.maximum((r1 - r0) * (c1 - c0), 1)
     ok = (
-        parts.inner()
+        candidates
+        & (area <= blob_px)
+        & parts.inner()
         & (long_side <= p.blob_max_side_m + 1e-9)
         & (short_side >= p.blob_min_side_m - 1e-9)
         & (2 * area >= box_area)
