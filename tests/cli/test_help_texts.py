@@ -177,3 +177,11 @@ def test_strive_rooms_imports_no_other_command() -> None:
         "strive.layers.objects",
     )
     assert [m for m in loaded if m.startswith(unwanted) or m in ("scipy", "matplotlib")] == []
+
+
+@pytest.mark.parametrize("command", _COMMANDS)
+def test_rendered_help_has_no_escaped_percent(command: str) -> None:
+    # argparse %-formats argument help but not descriptions: "%%" written in a description
+    # would show doubled in --help
+    text = _subparsers(build_parser())[command].format_help()
+    assert "%%" not in text, f"strive {command} --help shows '%%'"

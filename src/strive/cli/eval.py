@@ -20,7 +20,7 @@ def add_parser(sub: Any) -> None:
         help="evaluate policies on many episodes (resumable)",
         description="Run the same episodes for every policy and write DIR/settings.json, "
         "DIR/episodes.jsonl (one record per episode, resumable), DIR/summary.json (rates "
-        "with 95 %% bootstrap intervals, paired tests) and DIR/summary.png.",
+        "with 95 % bootstrap intervals, paired tests) and DIR/summary.png.",
     )
     p.add_argument(
         "--houses",
