@@ -4,7 +4,7 @@ house's ground truth.
 Usage::
 
     python scripts/audit_decisions.py EVAL_DIR [--policy NAME] [--episodes N] [--workers K]
-                                      [--json PATH]
+                                      [--json PATH] [--statistics FILE]
 
 Each episode is drawn again from ``EVAL_DIR/settings.json`` (:func:`strive.eval.stored_episode`)
 and rerun for ``--policy`` (default ``strive``); an episode whose rerun does not end as its
@@ -29,6 +29,7 @@ holds the target no more often than the nearest room cannot shorten paths.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import re
@@ -57,8 +58,11 @@ def _json_line(text: str, needle: str) -> dict[str, Any] | None:
     return None
 
 
-def audit_episode(eval_dir: Path, index: int, policy: str) -> dict[str, Any]:
-    """Rerun one episode and score its decisions (module docstring)."""
+def audit_episode(
+    eval_dir: Path, index: int, policy: str, statistics: str | None = None
+) -> dict[str, Any]:
+    """Rerun one episode and score its decisions (module docstring); ``statistics`` is the
+    file the run used (``strive eval --statistics``; ``None``: the shipped one)."""
     from shapely.geometry import Point, Polygon
 
     from strive.core.labels import canonical_label
@@ -66,7 +70,12 @@ def audit_episode(eval_dir: Path, index: int, policy: str) -> dict[str, Any]:
     from strive.vlm import make_vlm
     from strive.vlm.stats import statistics_info
 
-    stored = stored_episode(eval_dir, index, vlm_factory=make_vlm, statistics=statistics_info())
+    stored = stored_episode(
+        eval_dir,
+        index,
+        vlm_factory=functools.partial(make_vlm, statistics=statistics),
+        statistics=statistics_info(statistics),
+    )
     record = stored.records.get(policy)
     out = stored.run(policy)
     keys = ("success", "spl", "steps", "end_reason")
@@ -200,6 +209,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=None, help="the first N episodes only")
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--json", type=Path, default=None, help="write every scored decision here")
+    ap.add_argument(
+        "--statistics",
+        default=None,
+        help="the statistics file the run used (strive eval --statistics; default the shipped one)",
+    )
     args = ap.parse_args(argv)
 
     from strive.eval import load_records
@@ -221,10 +235,11 @@ def main(argv: list[str] | None = None) -> int:
                     [args.eval_dir] * len(indices),
                     indices,
                     [args.policy] * len(indices),
+                    [args.statistics] * len(indices),
                 )
             )
     else:
-        episodes = [audit_episode(args.eval_dir, i, args.policy) for i in indices]
+        episodes = [audit_episode(args.eval_dir, i, args.policy, args.statistics) for i in indices]
     summary = summarize(episodes)
     if args.json is not None:
         args.json.write_text(json.dumps({"summary": summary, "episodes": episodes}, indent=1))

@@ -18,6 +18,12 @@ label, the number of rooms of each type that contain at least one such object. L
 fewer than ``--min-rooms`` rooms are dropped to keep the file small. The output is sorted and
 deterministic: rerunning on the same houses gives the same bytes.
 
+``--counted-split evaluation --out FILE`` counts the other part instead and records
+``"counted": "evaluation"`` in the file's ``split``. That file is for development only:
+``strive eval --statistics FILE`` then never draws an evaluation-split house, so a change to
+the reasoner can be measured on the statistics-split houses with statistics that never counted
+them, before the suite is run (docs/policy.md).
+
 How the numbers are used is documented in ``strive.vlm.stats`` and docs/vlm.md.
 """
 
@@ -48,8 +54,10 @@ def _walk(objects: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def build(houses_dir: Path, *, min_rooms: int) -> dict[str, Any]:
-    """Count rooms per type and rooms per (label, type) over every house file."""
+def build(houses_dir: Path, *, min_rooms: int, counted: str = "statistics") -> dict[str, Any]:
+    """Count rooms per type and rooms per (label, type) over the ``counted`` split of every
+    house file (``"evaluation"``: the other part, for development runs on the statistics
+    split; the file then records ``split.counted``)."""
     from strive.core.labels import canonical_label
     from strive.sim.labels import label_for_type
     from strive.vlm.stats import STATS_SPLIT_FRACTION, house_split
@@ -71,7 +79,7 @@ def build(houses_dir: Path, *, min_rooms: int) -> dict[str, Any]:
                 if not line.strip():
                     continue
                 index += 1  # house numbers count non-empty lines (strive.sim.procthor)
-                if house_split(path.name, index) != "statistics":
+                if house_split(path.name, index) != counted:
                     continue
                 house = json.loads(line)
                 n_houses += 1
@@ -96,16 +104,21 @@ def build(houses_dir: Path, *, min_rooms: int) -> dict[str, Any]:
         for label, c in sorted(counts.items())
         if sum(c.values()) >= min_rooms
     }
+    split: dict[str, Any] = {
+        "rule": "sha256('<file name>:<line index>')[:8] / 2**32 < fraction",
+        "fraction": STATS_SPLIT_FRACTION,
+        "files": used_files,
+    }
+    if counted != "statistics":  # the shipped file keeps its bytes
+        split["counted"] = counted
     return {
         "format": "strive.cooccurrence",
         "version": 1,
-        "source": "statistics split of shared/data/procthor houses (scripts/build_cooccurrence.py)",
+        "source": f"{counted} split of {houses_dir.name} houses (scripts/build_cooccurrence.py)"
+        if counted != "statistics"
+        else "statistics split of shared/data/procthor houses (scripts/build_cooccurrence.py)",
         "houses": n_houses,
-        "split": {
-            "rule": "sha256('<file name>:<line index>')[:8] / 2**32 < fraction",
-            "fraction": STATS_SPLIT_FRACTION,
-            "files": used_files,
-        },
+        "split": split,
         "min_rooms": min_rooms,
         "room_types": dict(sorted(n_rooms.items())),
         "labels": kept,
@@ -117,11 +130,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--houses", type=Path, default=DEFAULT_HOUSES)
     p.add_argument("--out", type=Path, default=DEFAULT_OUT)
     p.add_argument("--min-rooms", type=int, default=3)
+    p.add_argument(
+        "--counted-split",
+        choices=("statistics", "evaluation"),
+        default="statistics",
+        help="which split of the houses to count (default statistics, the shipped file); "
+        "evaluation makes a development file with which strive eval --statistics evaluates "
+        "only the statistics split",
+    )
     args = p.parse_args(argv)
     if not (args.houses / "asset-database.json").is_file():
         sys.stderr.write(f"{args.houses}: no asset-database.json (pass --houses)\n")
         return 2
-    data = build(args.houses, min_rooms=args.min_rooms)
+    data = build(args.houses, min_rooms=args.min_rooms, counted=args.counted_split)
     text = json.dumps(data, indent=None, separators=(",", ":"), sort_keys=False) + "\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text, encoding="utf-8")

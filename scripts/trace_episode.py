@@ -2,7 +2,7 @@
 
 Usage::
 
-    python scripts/trace_episode.py EVAL_DIR INDEX [--policy NAME]
+    python scripts/trace_episode.py EVAL_DIR INDEX [--policy NAME] [--statistics FILE]
 
 The episode is rebuilt from ``EVAL_DIR/settings.json`` exactly as the run drew it (same house,
 start, target and seeds) and rerun for ``--policy`` (default ``strive``; ``strive-no_<name>``
@@ -24,6 +24,7 @@ import json
 import math
 import re
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("eval_dir", type=Path)
     ap.add_argument("index", type=int, help="the episode's index in episodes.jsonl")
     ap.add_argument("--policy", default="strive", help="run name (default strive)")
+    ap.add_argument(
+        "--statistics",
+        default=None,
+        help="the statistics file the run used (strive eval --statistics; default the shipped one)",
+    )
     args = ap.parse_args(argv)
 
     from shapely.geometry import Point, Polygon
@@ -57,7 +63,10 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         stored = stored_episode(
-            args.eval_dir, args.index, vlm_factory=make_vlm, statistics=statistics_info()
+            args.eval_dir,
+            args.index,
+            vlm_factory=partial(make_vlm, statistics=args.statistics),
+            statistics=statistics_info(args.statistics),
         )
     except StriveError as exc:
         sys.stderr.write(f"{exc}\n")

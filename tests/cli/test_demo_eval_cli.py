@@ -91,6 +91,39 @@ def test_eval_small_run_prints_a_table_and_writes_the_summary(tmp_path: Path) ->
     assert (out / "summary.png").exists()
 
 
+def test_eval_uses_and_records_the_statistics_file_given(tmp_path: Path) -> None:
+    import hashlib
+    from importlib import resources
+
+    data = json.loads(
+        resources.files("strive.vlm").joinpath("data", "cooccurrence.json").read_text()
+    )
+    data["source"] = "a copy for this test"
+    stats = tmp_path / "stats.json"
+    stats.write_text(json.dumps(data))
+    out = tmp_path / "eval"
+    r = _one_episode_eval(
+        out,
+        f"--policy strive --detector perfect --max-steps 30 --statistics {stats}",
+        "--procedural-houses 1 --difficulty any",
+    )
+    assert r.returncode == 0, r.stderr
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["stats_sha256"] == hashlib.sha256(stats.read_bytes()).hexdigest()
+
+
+def test_eval_bad_statistics_file_exits_2_with_one_line(tmp_path: Path) -> None:
+    stats = tmp_path / "stats.json"
+    stats.write_text('{"format": "something else"}')
+    out = tmp_path / "eval"
+    r = _one_episode_eval(out, f"--policy strive --statistics {stats}")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "stats.json" in lines[0]
+    assert not (out / "episodes.jsonl").exists()
+
+
 @pytest.mark.parametrize("bad", ["3-2", "1-4", "12-30", "big", "4-x"])
 def test_eval_bad_procedural_rooms_exit_2_with_one_line(tmp_path: Path, bad: str) -> None:
     out = tmp_path / "eval"

@@ -227,6 +227,26 @@ def test_statistics_split_houses_are_not_evaluated(procthor_dir: Path) -> None:
     assert all(rooms[i] >= 4 for i in hard)
 
 
+def test_statistics_counted_on_the_evaluation_split_leave_only_the_other_part(
+    procthor_dir: Path,
+) -> None:
+    from dataclasses import replace
+
+    from strive.core.split import house_split
+    from strive.eval.runner import settings_for
+    from strive.vlm.stats import statistics_info
+
+    f = procthor_dir / "houses" / "procthor-multiroom.jsonl.gz"
+    src = HouseSource(paths=(str(f),))
+    shipped = statistics_info()
+    dev = replace(shipped, counted_split="evaluation")
+    got = eligible_houses(src, _tiny(difficulty="any", statistics=dev))
+    assert got == [i for i in range(src.count()) if house_split(f.name, i) == "statistics"]
+    assert settings_for(_tiny(statistics=dev), src)["stats_split"]["counted"] == "evaluation"
+    # runs with the shipped file keep the form of their settings
+    assert "counted" not in settings_for(_tiny(statistics=shipped), src)["stats_split"]
+
+
 def test_success_distance_sets_the_shortest_path_of_spl() -> None:
     from strive.eval import run_episode
     from strive.sim.episodes import GoalOracle, generate_episodes

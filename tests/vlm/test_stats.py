@@ -132,3 +132,50 @@ def test_a_weak_label_moves_the_posterior_less(stats: CooccurrenceStats) -> None
     )
     with pytest.raises(ValueError, match="weights: expected one per label"):
         stats.room_type_posterior(["faucet", "sink"], [0.5])
+
+
+def _build_module(repo_root: Path) -> object:
+    script = repo_root / "scripts" / "build_cooccurrence.py"
+    spec = importlib.util.spec_from_file_location("build_cooccurrence", script)
+    assert spec is not None
+    assert spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_a_development_file_counts_the_evaluation_split_and_says_so(
+    procthor_dir: Path, repo_root: Path, tmp_path: Path
+) -> None:
+    from strive.sim.procthor import count_procthor_houses
+    from strive.vlm.stats import house_split, statistics_info
+
+    mod = _build_module(repo_root)
+    built = mod.build(procthor_dir, min_rooms=3, counted="evaluation")  # type: ignore[attr-defined]
+    files = sorted((procthor_dir / "houses").glob("*.jsonl.gz"))
+    pairs = [(f.name, i) for f in files for i in range(count_procthor_houses(f))]
+    assert built["houses"] == sum(house_split(n, i) == "evaluation" for n, i in pairs)
+    assert built["split"]["counted"] == "evaluation"
+    path = tmp_path / "dev.json"
+    path.write_text(json.dumps(built))
+    info = statistics_info(path)
+    assert info.counted_split == "evaluation"
+    assert CooccurrenceStats.load(path).counted_split == "evaluation"
+    # the houses it counted are the ones an evaluation with it must not draw
+    assert all(info.excludes(n, i) == (house_split(n, i) == "evaluation") for n, i in pairs)
+    shipped = statistics_info()
+    assert shipped.counted_split == "statistics"
+    assert all(shipped.excludes(n, i) == (house_split(n, i) == "statistics") for n, i in pairs)
+
+
+def test_a_bad_counted_split_is_a_format_error(tmp_path: Path) -> None:
+    from strive.core import FileFormatError
+
+    data = json.loads(
+        resources.files("strive.vlm").joinpath("data", "cooccurrence.json").read_text()
+    )
+    data["split"]["counted"] = "test"
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(FileFormatError, match=r"bad\.json: split\.counted"):
+        CooccurrenceStats.load(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from functools import partial
 from typing import Any
 
 from strive.cli._common import POLICIES, add_episode_options, add_vlm_options
@@ -27,7 +28,7 @@ def add_parser(sub: Any) -> None:
         nargs="+",
         metavar="PATH",
         help="ProcTHOR .jsonl(.gz) files or folders (default: procedural houses); houses "
-        "of the offline reasoner's statistics split are never evaluated",
+        "that the offline reasoner's statistics counted are never evaluated",
     )
     p.add_argument(
         "--episodes", type=int, default=20, metavar="N", help="episodes per policy (default 20)"
@@ -108,6 +109,14 @@ def add_parser(sub: Any) -> None:
         "6-10); above 10 rooms a house is a large home or office along corridors",
     )
     p.add_argument(
+        "--statistics",
+        metavar="FILE",
+        help="co-occurrence statistics of the offline reasoner (default: the shipped file, "
+        "counted on the statistics split of the shared houses); the houses the file counted "
+        "are never evaluated, and its hash is recorded (scripts/build_cooccurrence.py "
+        "builds one)",
+    )
+    p.add_argument(
         "--overwrite",
         action="store_true",
         help="delete the results of an earlier run in DIR first (needed when the settings "
@@ -172,12 +181,13 @@ def run(args: argparse.Namespace) -> int:
 
     policies = tuple(dict.fromkeys(args.policies)) if args.policies else POLICIES
     check_int(args.procedural_houses, "--procedural-houses", minimum=1)
+    factory = make_vlm if args.statistics is None else partial(make_vlm, statistics=args.statistics)
     config = EvalConfig(
         **{name: getattr(args, name) for name in _SAME_NAMED},
         policies=policies,
         ablate=tuple(dict.fromkeys(args.ablate)),
-        vlm_factory=make_vlm,
-        statistics=statistics_info(),
+        vlm_factory=factory,
+        statistics=statistics_info(args.statistics),
         success_distance_m=args.success_distance,
     ).validate()
     if config.vlm != "offline" and config.base_url:

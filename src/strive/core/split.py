@@ -48,17 +48,23 @@ class StatisticsInfo:
     sha256 : str
         SHA-256 (hex) of the statistics file.
     split_files : tuple of str
-        Base names of the house files whose statistics split was counted: houses of these
-        files in the statistics split are never evaluated.
+        Base names of the house files whose ``counted_split`` was counted: houses of these
+        files in that split are never evaluated.
     fraction : float
         :data:`STATS_SPLIT_FRACTION` when the file was built.
+    counted_split : {"statistics", "evaluation"}
+        The part of those files that was counted: ``"statistics"`` for the shipped file;
+        ``"evaluation"`` for a development file counted on the other part
+        (``scripts/build_cooccurrence.py --counted-split evaluation``), with which only the
+        statistics split can be evaluated.
     """
 
     sha256: str
     split_files: tuple[str, ...] = ()
     fraction: float = STATS_SPLIT_FRACTION
+    counted_split: HouseSplit = "statistics"
 
     def excludes(self, file_name: str, index: int) -> bool:
         """Whether house ``index`` of ``file_name`` was counted in the statistics."""
         name = Path(file_name).name
-        return name in self.split_files and house_split(name, index) == "statistics"
+        return name in self.split_files and house_split(name, index) == self.counted_split

@@ -347,8 +347,8 @@ def make_episode_specs(
 
 
 def eligible_houses(source: HouseSource, config: EvalConfig) -> list[int]:
-    """House indices the run may draw: not in the statistics split, and with
-    ``difficulty="hard"`` at least 4 rooms."""
+    """House indices the run may draw: not counted in the statistics (their split,
+    :meth:`StatisticsInfo.excludes`), and with ``difficulty="hard"`` at least 4 rooms."""
     stats = config.statistics
     rooms = source.room_counts() if config.difficulty == "hard" else None
     out = []
@@ -360,8 +360,9 @@ def eligible_houses(source: HouseSource, config: EvalConfig) -> list[int]:
         out.append(i)
     if not out:
         why = f" with at least {HARD_MIN_ROOMS} rooms" if config.difficulty == "hard" else ""
+        split = stats.counted_split if stats is not None else "statistics"
         raise InputError(
-            f"houses: no house{why} outside the statistics split"
+            f"houses: no house{why} outside the {split} split"
             + (" (use --difficulty any or larger houses)" if why else "")
         )
     return out
@@ -553,10 +554,17 @@ def settings_for(config: EvalConfig, source: HouseSource) -> dict[str, Any]:
         "max_steps": config.max_steps,
         "success_distance_m": config.success_distance_m,
         "stats_sha256": stats.sha256 if stats is not None else None,
-        "stats_split": {"fraction": stats.fraction, "files": list(stats.split_files)}
-        if stats is not None
-        else None,
+        "stats_split": _split_settings(stats) if stats is not None else None,
     }
+
+
+def _split_settings(stats: StatisticsInfo) -> dict[str, Any]:
+    """``stats_split`` of the settings; ``counted`` only when it is not the statistics split
+    (so the settings of runs with the shipped file keep their form)."""
+    out: dict[str, Any] = {"fraction": stats.fraction, "files": list(stats.split_files)}
+    if stats.counted_split != "statistics":
+        out["counted"] = stats.counted_split
+    return out
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ def make_vlm(
     model: str | None = None,
     base_url: str | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
+    statistics: str | os.PathLike[str] | None = None,
 ) -> VLM:
     """Build the VLM called ``name``.
 
@@ -42,6 +43,9 @@ def make_vlm(
         API root of an OpenAI-compatible server or a Gemini endpoint.
     cache_dir : path, optional
         On-disk response cache.
+    statistics : path, optional
+        The offline reasoner's co-occurrence statistics file (default: the shipped one;
+        ignored by the other VLMs).
 
     Raises
     ------
@@ -54,7 +58,7 @@ def make_vlm(
     if name == "offline":
         from strive.vlm.offline import OfflineReasoner
 
-        return OfflineReasoner()
+        return OfflineReasoner(statistics=statistics)
     from strive.vlm.clients import GeminiVLM, OpenAICompatibleVLM
 
     chosen = model or DEFAULT_MODELS[name]

@@ -70,8 +70,11 @@ def stats_sha256(path: str | os.PathLike[str] | None = None) -> str:
 
 def statistics_info(path: str | os.PathLike[str] | None = None) -> StatisticsInfo:
     """What an evaluation records about a statistics file (``None``: the packaged one)."""
+    stats = CooccurrenceStats.load(path)
     return StatisticsInfo(
-        sha256=stats_sha256(path), split_files=CooccurrenceStats.load(path).split_files
+        sha256=stats_sha256(path),
+        split_files=stats.split_files,
+        counted_split=stats.counted_split,
     )
 
 
@@ -117,14 +120,18 @@ class CooccurrenceStats:
     source : str
         Where the numbers came from.
     split_files : tuple of str
-        Base names of the house files whose statistics split was counted (houses of these
-        files in the statistics split must not be evaluated).
+        Base names of the house files whose ``counted_split`` was counted (houses of these
+        files in that split must not be evaluated).
+    counted_split : {"statistics", "evaluation"}
+        Which part of those files was counted (the file's ``split.counted``; absent means
+        ``"statistics"``, the shipped file's).
     """
 
     room_types: Mapping[str, int]
     labels: Mapping[str, Mapping[str, int]]
     source: str = ""
     split_files: tuple[str, ...] = ()
+    counted_split: HouseSplit = "statistics"
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None) -> CooccurrenceStats:
@@ -161,12 +168,20 @@ class CooccurrenceStats:
         if not types or any(v <= 0 for v in types.values()):
             raise FileFormatError(f"{where}: room_types must hold positive room counts")
         split = data.get("split") or {}
-        files = tuple(str(f) for f in split.get("files", ())) if isinstance(split, dict) else ()
+        if not isinstance(split, dict):
+            raise FileFormatError(f"{where}: split must be an object")
+        files = tuple(str(f) for f in split.get("files", ()))
+        counted = split.get("counted", "statistics")
+        if counted not in ("statistics", "evaluation"):
+            raise FileFormatError(
+                f"{where}: split.counted must be 'statistics' or 'evaluation'; got {counted!r}"
+            )
         return cls(
             room_types=types,
             labels=labels,
             source=str(data.get("source", where)),
             split_files=files,
+            counted_split=counted,
         )
 
     def knows(self, label: str) -> bool:
