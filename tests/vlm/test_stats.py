@@ -66,14 +66,19 @@ def test_normalize() -> None:
     assert normalize_label("TV_Monitor") == normalize_label("tv monitor") == "tv monitor"
 
 
-def test_build_script_reproduces_the_shipped_file(procthor_dir: Path, repo_root: Path) -> None:
+def _build_module(repo_root: Path) -> object:
     script = repo_root / "scripts" / "build_cooccurrence.py"
     spec = importlib.util.spec_from_file_location("build_cooccurrence", script)
     assert spec is not None
     assert spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    built = mod.build(procthor_dir, min_rooms=3)
+    return mod
+
+
+def test_build_script_reproduces_the_shipped_file(procthor_dir: Path, repo_root: Path) -> None:
+    mod = _build_module(repo_root)
+    built = mod.build(procthor_dir, min_rooms=3)  # type: ignore[attr-defined]
     shipped = json.loads(
         resources.files("strive.vlm").joinpath("data", "cooccurrence.json").read_text("utf-8")
     )
@@ -132,16 +137,6 @@ def test_a_weak_label_moves_the_posterior_less(stats: CooccurrenceStats) -> None
     )
     with pytest.raises(ValueError, match="weights: expected one per label"):
         stats.room_type_posterior(["faucet", "sink"], [0.5])
-
-
-def _build_module(repo_root: Path) -> object:
-    script = repo_root / "scripts" / "build_cooccurrence.py"
-    spec = importlib.util.spec_from_file_location("build_cooccurrence", script)
-    assert spec is not None
-    assert spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_a_development_file_counts_the_evaluation_split_and_says_so(
