@@ -69,7 +69,9 @@ def _ci(ci: list[float]) -> str:
 
 def _records(folder: Path) -> list[dict[str, Any]]:
     lines = (folder / "episodes.jsonl").read_text().splitlines()
-    return [r for r in (json.loads(x) for x in lines if x.strip()) if "skipped" not in r]
+    recs = [r for r in (json.loads(x) for x in lines if x.strip()) if "skipped" not in r]
+    # episode order, as the summary's intervals use it, not the order the workers finished in
+    return sorted(recs, key=lambda r: int(r["index"]))
 
 
 def _policy_table(rows: dict[str, Any]) -> list[str]:

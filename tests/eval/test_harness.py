@@ -37,6 +37,29 @@ def _tiny(**kw: object) -> EvalConfig:
     return EvalConfig(**base)  # type: ignore[arg-type]
 
 
+def test_summary_intervals_do_not_depend_on_record_order(tmp_path: Path) -> None:
+    # With --workers > 1 records are written in the order episodes finish; the intervals
+    # must come out the same for any order.
+    from strive.eval.runner import summarize
+
+    cfg = _tiny(episodes=6)
+    run_evaluation(SOURCE, cfg, tmp_path)
+    records = load_records(tmp_path / "episodes.jsonl")
+    assert len(records) == 6
+    for k, r in enumerate(sorted(records, key=lambda r: int(r["index"]))):
+        r["spl"] = [0.05, 0.93, 0.21, 0.0, 0.68, 0.37][k]
+        r["success"] = r["spl"] > 0
+    spls = [float(r["spl"]) for r in sorted(records, key=lambda r: int(r["index"]))]
+    # the bootstrap resamples by position: the same values in another order give another
+    # interval, which is what the summary has to avoid
+    assert bootstrap_ci(spls, seed=cfg.seed) != bootstrap_ci(spls[::-1], seed=cfg.seed)
+    n = SOURCE.count()
+    forward = summarize(records, cfg, SOURCE, n_houses=n)["policies"]["frontier"]
+    backward = summarize(records[::-1], cfg, SOURCE, n_houses=n)["policies"]["frontier"]
+    assert forward["spl_ci"] == backward["spl_ci"]
+    assert forward["success_rate_ci"] == backward["success_rate_ci"]
+
+
 def test_rerun_with_other_settings_names_the_keys(tmp_path: Path) -> None:
     run_evaluation(SOURCE, _tiny(), tmp_path)
     stored = json.loads((tmp_path / "settings.json").read_text())

@@ -998,7 +998,8 @@ def summarize(
     """``{"policies": {NAME: metrics}, "paired": {...}, "config": {...}}`` (DESIGN.md §7, §9).
 
     Each policy adds ``success_rate_ci`` and ``spl_ci`` (95 % percentile bootstrap, 10,000
-    resamples seeded by ``config.seed``) and ``room_decisions_per_episode`` (median of the
+    resamples seeded by ``config.seed``, over the episodes in index order, so the intervals do
+    not depend on the order the records were written in) and ``room_decisions_per_episode`` (median of the
     next-room and early-stop decisions per episode, fallbacks included).
     """
     from strive import __version__
@@ -1011,7 +1012,12 @@ def summarize(
             n_houses, episodes=config.episodes, seed=config.seed, houses=houses
         )
     }
-    rows = [r for r in all_records if "skipped" not in r and int(r["index"]) in wanted]
+    # Episode order, not the order the workers finished in: the bootstrap resamples by
+    # position, so an interval must not depend on scheduling.
+    rows = sorted(
+        (r for r in all_records if "skipped" not in r and int(r["index"]) in wanted),
+        key=lambda r: int(r["index"]),
+    )
     policies: dict[str, Any] = {}
     for p in config.names:
         mine = [r for r in rows if r.get("policy") == p]
