@@ -124,6 +124,39 @@ def test_eval_bad_statistics_file_exits_2_with_one_line(tmp_path: Path) -> None:
     assert not (out / "episodes.jsonl").exists()
 
 
+def test_eval_records_the_reasoner_options_given(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    r = _one_episode_eval(
+        out,
+        "--policy strive --detector perfect --max-steps 30 --reasoner-option room_cost_m=1.5 "
+        "--reasoner-option evidence=confidence",
+        "--procedural-houses 1 --difficulty any",
+    )
+    assert r.returncode == 0, r.stderr
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["reasoner_options"] == {"room_cost_m": 1.5, "evidence": "confidence"}
+
+
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [
+        ("--reasoner-option rng=1", "'rng'"),
+        ("--reasoner-option room_cost_m=-1", "room_cost_m"),
+        ("--reasoner-option room_cost_m=1 --vlm gemini", "--reasoner-option"),
+    ],
+)
+def test_eval_bad_reasoner_option_exits_2_with_one_line(
+    tmp_path: Path, option: str, named: str
+) -> None:
+    out = tmp_path / "eval"
+    r = _one_episode_eval(out, f"--policy strive {option}")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert named in lines[0]
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("bad", ["3-2", "1-4", "12-30", "big", "4-x"])
 def test_eval_bad_procedural_rooms_exit_2_with_one_line(tmp_path: Path, bad: str) -> None:
     out = tmp_path / "eval"

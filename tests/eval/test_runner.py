@@ -262,3 +262,50 @@ def test_a_stored_episode_reruns_as_it_was_run(tmp_path: Path) -> None:
     (tmp_path / "settings.json").write_text(json.dumps(settings))
     with pytest.raises(ConfigurationError, match="statistics: the run used statistics abab"):
         stored_episode(tmp_path, records[0]["index"], statistics=StatisticsInfo(sha256="cd" * 32))
+
+
+_FACTORY_CALLS: list[dict[str, object]] = []
+
+
+def _recording_factory(
+    name: str, *, model: str | None = None, base_url: str | None = None, **kw: object
+) -> object:
+    _FACTORY_CALLS.append(kw)
+    return make_vlm(name, model=model, base_url=base_url, **kw)  # type: ignore[arg-type]
+
+
+def test_reasoner_options_are_recorded_checked_on_resume_and_rerun(tmp_path: Path) -> None:
+    from functools import partial
+
+    from strive.core import ConfigurationError, InputError
+    from strive.eval import stored_episode
+
+    options = {"continue_threshold": 0.9, "room_cost_m": 1.0}
+    cfg = _small(
+        ("strive",),
+        vlm_factory=partial(make_vlm, reasoner_options=options),
+        reasoner_options=tuple(options.items()),
+    )
+    run_evaluation(SOURCE, cfg, tmp_path)
+    settings = json.loads((tmp_path / "settings.json").read_text())
+    assert settings["reasoner_options"] == options
+    with pytest.raises(ConfigurationError, match=r"settings differ .*reasoner_options"):
+        run_evaluation(SOURCE, _small(("strive",)), tmp_path)
+    # a run without options keeps the settings' form (no key), so older folders resume
+    plain = tmp_path / "plain"
+    run_evaluation(SOURCE, _small(("frontier",)), plain)
+    assert "reasoner_options" not in json.loads((plain / "settings.json").read_text())
+    record = next(r for r in load_records(tmp_path / "episodes.jsonl") if "skipped" not in r)
+    _FACTORY_CALLS.clear()
+    stored = stored_episode(tmp_path, record["index"], vlm_factory=_recording_factory)
+    again = stored.run("strive").record
+    assert _FACTORY_CALLS
+    assert _FACTORY_CALLS[-1] == {"reasoner_options": options}
+    for key in ("success", "spl", "steps", "end_reason", "vlm_calls"):
+        assert again[key] == record[key], key
+    with pytest.raises(ConfigurationError, match="reasoner_options: only the offline reasoner"):
+        EvalConfig(vlm="openai", reasoner_options=(("room_cost_m", 1.0),)).validate()
+    with pytest.raises(InputError, match="reasoner_options must not repeat"):
+        EvalConfig(
+            policies=("frontier",), reasoner_options=(("room_cost_m", 1.0), ("room_cost_m", 2.0))
+        ).validate()

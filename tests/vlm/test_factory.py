@@ -33,3 +33,20 @@ def test_missing_key(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("OPENAI_API_KEY", raising=False)
     with pytest.raises(ConfigurationError, match="OPENAI_API_KEY"):
         make_vlm("openai")
+
+
+def test_reasoner_options_reach_the_offline_reasoner() -> None:
+    r = make_vlm("offline", reasoner_options={"room_cost_m": 1.5, "evidence": "confidence"})
+    assert isinstance(r, OfflineReasoner)
+    assert (r.room_cost_m, r.evidence) == (1.5, "confidence")
+    default = make_vlm("offline", reasoner_options={})
+    assert isinstance(default, OfflineReasoner)
+    assert (default.room_cost_m, default.evidence) == (3.0, "labels")
+
+
+def test_reasoner_options_are_for_the_offline_reasoner_only(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("OPENAI_API_KEY", "k-openai-123")
+    with pytest.raises(ConfigurationError, match="reasoner_options: only the offline reasoner"):
+        make_vlm("openai", reasoner_options={"room_cost_m": 1.0})

@@ -280,3 +280,31 @@ def test_confidence_evidence_keeps_one_weak_label_from_deciding_a_room() -> None
     assert by_conf["final_answer"] == 0  # at confidence 0.3 it does not: the nearer room
     with pytest.raises(ValueError, match="evidence"):
         OfflineReasoner(evidence="votes")  # type: ignore[arg-type]
+
+
+def test_reasoner_options_parse_and_name_what_is_wrong() -> None:
+    from strive.core import InputError
+    from strive.vlm.offline import REASONER_OPTIONS, parse_reasoner_options
+
+    got = parse_reasoner_options(["room_cost_m=2", " evidence = confidence", "context_weight=0"])
+    assert got == {"room_cost_m": 2.0, "evidence": "confidence", "context_weight": 0.0}
+    assert parse_reasoner_options([]) == {}
+    # every listed option is a keyword of the reasoner, with its default's type
+    import inspect
+
+    params = inspect.signature(OfflineReasoner).parameters
+    for name, kind in REASONER_OPTIONS.items():
+        assert isinstance(params[name].default, kind), name
+    for items, message in [
+        (["room_cost_m"], "reasoner option 'room_cost_m': expected NAME=VALUE"),
+        (["=2"], "expected NAME=VALUE"),
+        (["rng=1"], "reasoner option 'rng': not an offline reasoner parameter"),
+        (["room_cost_m=far"], "reasoner option room_cost_m: expected a number; got 'far'"),
+        (["room_cost_m=-1"], "reasoner option room_cost_m must be >= 0"),
+        (["accept_threshold=1.5"], r"reasoner option accept_threshold must be in \[0, 1\]"),
+        (["continue_threshold=nan"], "reasoner option continue_threshold"),
+        (["evidence=votes"], "reasoner option evidence must be one of 'labels', 'confidence'"),
+        (["room_cost_m=1", "room_cost_m=2"], "reasoner option 'room_cost_m': given twice"),
+    ]:
+        with pytest.raises(InputError, match=message):
+            parse_reasoner_options(items)

@@ -117,6 +117,16 @@ def add_parser(sub: Any) -> None:
         "builds one)",
     )
     p.add_argument(
+        "--reasoner-option",
+        dest="reasoner_options",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an offline reasoner parameter for this run (repeatable): room_cost_m, "
+        "continue_threshold, accept_threshold, inner_hidden_share, context_weight (numbers) "
+        "or evidence (labels|confidence); recorded in the settings",
+    )
+    p.add_argument(
         "--overwrite",
         action="store_true",
         help="delete the results of an earlier run in DIR first (needed when the settings "
@@ -174,20 +184,33 @@ def _terminate(signum: int, frame: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run or resume the evaluation and print the summary table."""
     from strive.core.checks import check_int
+    from strive.core.errors import ConfigurationError
     from strive.eval import EvalConfig, HouseSource, run_evaluation
     from strive.vlm import make_vlm
     from strive.vlm.clients import check_reachable
+    from strive.vlm.offline import parse_reasoner_options
     from strive.vlm.stats import statistics_info
 
     policies = tuple(dict.fromkeys(args.policies)) if args.policies else POLICIES
     check_int(args.procedural_houses, "--procedural-houses", minimum=1)
-    factory = make_vlm if args.statistics is None else partial(make_vlm, statistics=args.statistics)
+    options = parse_reasoner_options(args.reasoner_options)
+    if options and args.vlm != "offline":
+        raise ConfigurationError(
+            f"--reasoner-option: only the offline reasoner takes them; got --vlm {args.vlm}"
+        )
+    extra: dict[str, Any] = {}
+    if args.statistics is not None:
+        extra["statistics"] = args.statistics
+    if options:
+        extra["reasoner_options"] = options
+    factory = partial(make_vlm, **extra) if extra else make_vlm
     config = EvalConfig(
         **{name: getattr(args, name) for name in _SAME_NAMED},
         policies=policies,
         ablate=tuple(dict.fromkeys(args.ablate)),
         vlm_factory=factory,
         statistics=statistics_info(args.statistics),
+        reasoner_options=tuple(options.items()),
         success_distance_m=args.success_distance,
     ).validate()
     if config.vlm != "offline" and config.base_url:

@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import Any, Literal, cast, get_args
 
 import numpy as np
 
@@ -83,6 +83,7 @@ RESULT_KEYS: tuple[str, ...] = (
     "success_distance_m",
     "stats_sha256",
     "stats_split",
+    "reasoner_options",
 )
 
 
@@ -271,7 +272,9 @@ class EvalConfig:
     ``statistics`` describes the offline reasoner's co-occurrence statistics
     (:func:`strive.vlm.stats.statistics_info`, injected by the CLI): houses of their
     statistics split are never drawn, and its hash is recorded. ``None`` excludes no house and
-    records no hash.
+    records no hash. ``reasoner_options`` records the offline reasoner's keyword arguments
+    that the factory was built with (``strive eval --reasoner-option``; the factory applies
+    them, this records them in the settings, where they change what a resume accepts).
     """
 
     episodes: int = 20
@@ -291,6 +294,7 @@ class EvalConfig:
     success_distance_m: float = SUCCESS_DISTANCE_M
     vlm_factory: VLMFactory | None = field(default=None, compare=False, repr=False)
     statistics: StatisticsInfo | None = field(default=None, compare=False, repr=False)
+    reasoner_options: tuple[tuple[str, float | str], ...] = ()
 
     def validate(self) -> EvalConfig:
         """Check every field; raise with the parameter named."""
@@ -315,6 +319,13 @@ class EvalConfig:
         check_option(self.vlm, "vlm", ("offline", "openai", "gemini"))
         if self.ray_address is not None and self.backend != "ray":
             raise ConfigurationError("ray_address needs backend 'ray'")
+        if self.reasoner_options and self.vlm != "offline":
+            raise ConfigurationError(
+                f"reasoner_options: only the offline reasoner takes them; got vlm {self.vlm!r}"
+            )
+        names = [name for name, _ in self.reasoner_options]
+        if len(set(names)) != len(names):
+            raise InputError(f"reasoner_options must not repeat a name; got {names}")
         if self.vlm_factory is None and any(p != "frontier" for p in self.policies):
             raise ConfigurationError(
                 "vlm_factory is needed by every policy but 'frontier': pass the factory that "
@@ -555,6 +566,8 @@ def settings_for(config: EvalConfig, source: HouseSource) -> dict[str, Any]:
         "success_distance_m": config.success_distance_m,
         "stats_sha256": stats.sha256 if stats is not None else None,
         "stats_split": _split_settings(stats) if stats is not None else None,
+        # only when set, so that the settings of runs without options keep their form
+        **({"reasoner_options": dict(config.reasoner_options)} if config.reasoner_options else {}),
     }
 
 
@@ -632,7 +645,8 @@ def stored_episode(
     The episode is drawn from ``settings.json`` exactly as the run drew it: same houses,
     statistics split, difficulty, seeds and settings. ``vlm_factory`` and ``statistics``
     are what :class:`EvalConfig` takes (the CLI passes :func:`strive.vlm.make_vlm` and
-    :func:`strive.vlm.stats.statistics_info`).
+    :func:`strive.vlm.stats.statistics_info`); the run's ``reasoner_options``, if any, are
+    passed to ``vlm_factory`` as its ``reasoner_options`` keyword.
 
     Raises
     ------
@@ -667,6 +681,11 @@ def stored_episode(
             f"statistics: the run used statistics {stored_hash[:12]}, given {str(got)[:12]}"
         )
     vlm = str(settings.get("vlm", "offline"))
+    options = dict(settings.get("reasoner_options") or {})
+    if options and vlm_factory is not None:
+        # the run's reasoner options go to the factory as the CLI passed them (a factory
+        # for such a run takes them: strive.vlm.make_vlm does)
+        vlm_factory = functools.partial(cast(Any, vlm_factory), reasoner_options=options)
     cfg = EvalConfig(
         episodes=index + 1,
         # which policies run does not change the draw; without a factory only frontier can
@@ -683,6 +702,7 @@ def stored_episode(
         success_distance_m=float(settings["success_distance_m"]),
         vlm_factory=vlm_factory,
         statistics=statistics,
+        reasoner_options=tuple(options.items()),
     ).validate()
     houses = tuple(settings["houses"] or ())
     source = (

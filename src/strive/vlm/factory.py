@@ -7,9 +7,11 @@
 from __future__ import annotations
 
 import os
-from typing import Literal, get_args
+from collections.abc import Mapping
+from typing import Any, Literal, get_args
 
 from strive.core.checks import check_option
+from strive.core.errors import ConfigurationError
 from strive.protocols import VLM
 
 __all__ = ["DEFAULT_MODELS", "VLMName", "make_vlm"]
@@ -27,6 +29,7 @@ def make_vlm(
     base_url: str | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
     statistics: str | os.PathLike[str] | None = None,
+    reasoner_options: Mapping[str, float | str] | None = None,
 ) -> VLM:
     """Build the VLM called ``name``.
 
@@ -46,19 +49,29 @@ def make_vlm(
     statistics : path, optional
         The offline reasoner's co-occurrence statistics file (default: the shipped one;
         ignored by the other VLMs).
+    reasoner_options : mapping, optional
+        Further :class:`~strive.vlm.OfflineReasoner` keyword arguments
+        (:data:`~strive.vlm.offline.REASONER_OPTIONS`, e.g. ``{"room_cost_m": 2.0}``); only
+        for ``"offline"``.
 
     Raises
     ------
     ConfigurationError
-        A client's API key variable is unset (and no ``base_url`` given).
+        A client's API key variable is unset (and no ``base_url`` given), or
+        ``reasoner_options`` are given for a VLM other than ``"offline"``.
     MissingDependencyError
         The client's SDK is not installed (raised at the first request).
     """
     check_option(name, "name", get_args(VLMName))
+    if reasoner_options and name != "offline":
+        raise ConfigurationError(
+            f"reasoner_options: only the offline reasoner takes them; got vlm {name!r}"
+        )
     if name == "offline":
         from strive.vlm.offline import OfflineReasoner
 
-        return OfflineReasoner(statistics=statistics)
+        options: dict[str, Any] = dict(reasoner_options or {})
+        return OfflineReasoner(statistics=statistics, **options)
     from strive.vlm.clients import GeminiVLM, OpenAICompatibleVLM
 
     chosen = model or DEFAULT_MODELS[name]

@@ -54,12 +54,19 @@ from typing import Any, Literal
 import numpy as np
 
 from strive.core.checks import check_in_range, check_option, check_positive
-from strive.core.errors import VLMResponseError
+from strive.core.errors import InputError, VLMResponseError
 from strive.prompt.templates import TEMPLATE_NAMES, system_prompt
 from strive.protocols import VLMRequest, VLMResponse
 from strive.vlm.stats import CooccurrenceStats, same_label
 
-__all__ = ["CHARS_PER_TOKEN", "IMAGE_TOKENS", "OfflineReasoner", "estimate_tokens"]
+__all__ = [
+    "CHARS_PER_TOKEN",
+    "IMAGE_TOKENS",
+    "REASONER_OPTIONS",
+    "OfflineReasoner",
+    "estimate_tokens",
+    "parse_reasoner_options",
+]
 
 #: Characters per token of :func:`estimate_tokens` (the usual rule of thumb for English/JSON).
 CHARS_PER_TOKEN = 4
@@ -469,3 +476,59 @@ class OfflineReasoner:
             "reason": f"Viewpoint {best} best trades the chance of seeing the {target} "
             "against travel.",
         }
+
+
+#: The :class:`OfflineReasoner` parameters a run may set by name (``strive eval
+#: --reasoner-option NAME=VALUE``), with the type of their value.
+REASONER_OPTIONS: dict[str, type] = {
+    "room_cost_m": float,
+    "continue_threshold": float,
+    "accept_threshold": float,
+    "inner_hidden_share": float,
+    "context_weight": float,
+    "evidence": str,
+}
+
+
+def parse_reasoner_options(items: Iterable[str]) -> dict[str, float | str]:
+    """``NAME=VALUE`` strings to :class:`OfflineReasoner` keyword arguments, checked.
+
+    >>> parse_reasoner_options(["room_cost_m=2", "evidence=confidence"])
+    {'room_cost_m': 2.0, 'evidence': 'confidence'}
+
+    Raises
+    ------
+    InputError
+        An item is not ``NAME=VALUE``, names no :data:`REASONER_OPTIONS` entry or repeats
+        one, or its value is not a number where one is needed or out of the parameter's range
+        (the message names the parameter).
+    """
+    out: dict[str, float | str] = {}
+    for item in items:
+        name, sep, value = str(item).partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise InputError(f"reasoner option {item!r}: expected NAME=VALUE")
+        kind = REASONER_OPTIONS.get(name)
+        if kind is None:
+            raise InputError(
+                f"reasoner option {name!r}: not an offline reasoner parameter "
+                f"(one of {', '.join(REASONER_OPTIONS)})"
+            )
+        if name in out:
+            raise InputError(f"reasoner option {name!r}: given twice")
+        if kind is float:
+            try:
+                out[name] = float(value)
+            except ValueError:
+                raise InputError(
+                    f"reasoner option {name}: expected a number; got {value!r}"
+                ) from None
+        else:
+            out[name] = value.strip()
+    checked: dict[str, Any] = out
+    try:
+        OfflineReasoner(**checked)  # its range checks name the parameter
+    except InputError as exc:
+        raise InputError(f"reasoner option {exc}") from None
+    return out
