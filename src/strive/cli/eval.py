@@ -184,7 +184,6 @@ def _terminate(signum: int, frame: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run or resume the evaluation and print the summary table."""
     from strive.core.checks import check_int
-    from strive.core.errors import ConfigurationError
     from strive.eval import EvalConfig, HouseSource, run_evaluation
     from strive.vlm import make_vlm
     from strive.vlm.clients import check_reachable
@@ -194,16 +193,7 @@ def run(args: argparse.Namespace) -> int:
     policies = tuple(dict.fromkeys(args.policies)) if args.policies else POLICIES
     check_int(args.procedural_houses, "--procedural-houses", minimum=1)
     options = parse_reasoner_options(args.reasoner_options)
-    if options and args.vlm != "offline":
-        raise ConfigurationError(
-            f"--reasoner-option: only the offline reasoner takes them; got --vlm {args.vlm}"
-        )
-    extra: dict[str, Any] = {}
-    if args.statistics is not None:
-        extra["statistics"] = args.statistics
-    if options:
-        extra["reasoner_options"] = options
-    factory = partial(make_vlm, **extra) if extra else make_vlm
+    factory = partial(make_vlm, statistics=args.statistics, reasoner_options=options)
     config = EvalConfig(
         **{name: getattr(args, name) for name in _SAME_NAMED},
         policies=policies,

@@ -321,7 +321,8 @@ class EvalConfig:
             raise ConfigurationError("ray_address needs backend 'ray'")
         if self.reasoner_options and self.vlm != "offline":
             raise ConfigurationError(
-                f"reasoner_options: only the offline reasoner takes them; got vlm {self.vlm!r}"
+                "reasoner_options: only the offline reasoner takes them (--reasoner-option); "
+                f"got vlm {self.vlm!r}"
             )
         names = [name for name, _ in self.reasoner_options]
         if len(set(names)) != len(names):
@@ -1019,8 +1020,8 @@ def summarize(
 
     Each policy adds ``success_rate_ci`` and ``spl_ci`` (95 % percentile bootstrap, 10,000
     resamples seeded by ``config.seed``, over the episodes in index order, so the intervals do
-    not depend on the order the records were written in) and ``room_decisions_per_episode`` (median of the
-    next-room and early-stop decisions per episode, fallbacks included).
+    not depend on the order the records were written in) and ``room_decisions_per_episode``
+    (median of the next-room and early-stop decisions per episode, fallbacks included).
     """
     from strive import __version__
 
