@@ -16,6 +16,9 @@ policy and the VLM never see:
   candidates include rooms that hold the target and rooms that do not; for those the script
   counts how often the VLM's choice holds the target, and how often the nearest candidate
   (the ``no_room_selection`` rule) does.
+* **room moves**: how often the agent moved on to another room (a ``next_room`` goal,
+  ``NavigationResult.goals``; in all and the median per episode) and how many of those moves
+  asked the VLM; the others had one candidate room, so there was nothing to decide.
 * **early stop**: how often the VLM left a room that holds the target, and how often it kept
   exploring one that does not.
 * **verification**: a look is at a *true* target when the object (its node in the final
@@ -37,6 +40,7 @@ import sys
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from statistics import median
 from typing import Any
 
 #: A look is at a true target when the object lies this close to a target's footprint (m).
@@ -165,7 +169,16 @@ def audit_episode(
                     "chosen_is_nearest": int(parsed["final_answer"]) == nearest,
                 }
             )
-    return {"index": index, "reproduced": same, "record": out.record, "decisions": rows}
+    moves = sum(1 for g in out.result.goals if g["kind"] == "next_room")
+    asked = sum(1 for d in out.result.decisions if d.get("purpose") == "next_room")
+    return {
+        "index": index,
+        "reproduced": same,
+        "record": out.record,
+        "decisions": rows,
+        "room_moves": moves,
+        "room_moves_asked": asked,
+    }
 
 
 def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
@@ -192,6 +205,11 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
             "chosen_holds_target": sum(r["chosen_holds"] for r in info),
             "nearest_holds_target": sum(r["nearest_holds"] for r in info),
             "chose_nearest": sum(r["chosen_is_nearest"] for r in info),
+        },
+        "room_moves": {
+            "moves": sum(e["room_moves"] for e in episodes),
+            "asked": sum(e["room_moves_asked"] for e in episodes),
+            "per_episode_median": median([e["room_moves"] for e in episodes]) if episodes else 0.0,
         },
         "early_stop": {
             "decisions": len(stops),
@@ -252,6 +270,12 @@ def main(argv: list[str] | None = None) -> int:
         f"  next room: {n['decisions']} decisions, {n['informative']} informative; the choice "
         f"holds the target in {n['chosen_holds_target']}, the nearest room in "
         f"{n['nearest_holds_target']} (the choice was the nearest in {n['chose_nearest']})"
+    )
+    m = summary["room_moves"]
+    print(
+        f"  room moves: {m['moves']}, of which {m['asked']} asked the VLM and "
+        f"{m['moves'] - m['asked']} had one candidate room (or the policy does not ask); "
+        f"median {m['per_episode_median']:.1f} per episode"
     )
     print(
         f"  early stop: {e['decisions']} decisions; left a room holding the target "

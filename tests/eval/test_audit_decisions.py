@@ -32,6 +32,8 @@ def test_the_counts_follow_the_scored_decisions() -> None:
         {
             "index": 0,
             "reproduced": True,
+            "room_moves": 3,
+            "room_moves_asked": 1,
             "decisions": [
                 _room(True, True, False, False),
                 _room(False, False, False, True),
@@ -42,6 +44,8 @@ def test_the_counts_follow_the_scored_decisions() -> None:
         {
             "index": 3,
             "reproduced": False,
+            "room_moves": 2,
+            "room_moves_asked": 2,
             "decisions": [
                 _room(True, True, True, True),
                 {"kind": "early_stop", "holds_target": False, "kept": True},
@@ -60,6 +64,7 @@ def test_the_counts_follow_the_scored_decisions() -> None:
         "nearest_holds_target": 1,
         "chose_nearest": 1,
     }
+    assert s["room_moves"] == {"moves": 5, "asked": 3, "per_episode_median": 2.5}
     assert s["early_stop"] == {
         "decisions": 2,
         "left_a_room_holding_target": 1,
@@ -92,7 +97,10 @@ def test_an_audit_reruns_the_stored_episodes(
     assert "(strive): 2 episodes audited" in text
     assert "NOT reproduced" not in text
     assert "next room: " in text
+    assert "room moves: " in text
     data = json.loads(out.read_text())
+    moves = data["summary"]["room_moves"]
+    assert 0 <= moves["asked"] <= moves["moves"]
     assert data["summary"]["episodes"] == 2
     assert [e["index"] for e in data["episodes"]] == [0, 1]
     looks = sum(data["summary"]["verification"].values())

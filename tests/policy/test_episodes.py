@@ -167,6 +167,7 @@ def test_pinned_success_and_spl_on_fixed_episodes(
     houses: dict[int, tuple[House, GroundTruthMap]], policy: str
 ) -> None:
     got = []
+    goal_counts: list[int] = []
     for hi, x, y, category in EPISODES:
         house, gt = houses[hi]
         out = run_episode(
@@ -189,7 +190,14 @@ def test_pinned_success_and_spl_on_fixed_episodes(
             if d["purpose"] == "early_stop"
         ]
         assert len(asked) == len(set(asked))  # one early-stop query per room at most
+        goals = out.result.goals
+        goal_counts.append(len(goals))
+        assert [g["step"] for g in goals] == sorted(g["step"] for g in goals)
+        # every next-room decision moved the agent on to another room
+        moves = {g["step"] for g in goals if g["kind"] == "next_room"}
+        assert {d["step"] for d in decisions if d["purpose"] == "next_room"} <= moves
         if policy == "frontier":
             assert decisions == []
     print(policy, got)
     assert got == PINNED[policy]
+    assert sum(goal_counts) > 0  # the goal log is kept (one episode sees its target at once)

@@ -196,6 +196,11 @@ class Navigator:
         self.state = choice.state
         for d in choice.decisions:
             self.record(d)
+        if choice.goal is not None:
+            g = choice.goal
+            self.result.goals.append(
+                {"step": self.result.steps, "kind": g.kind, "viewpoint_id": g.viewpoint_id}
+            )
         return choice.goal
 
     def _arrive(self, goal: Goal) -> None:

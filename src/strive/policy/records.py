@@ -61,6 +61,11 @@ class NavigationResult:
         The final scene graph.
     rejected_objects : list of int
         Object nodes verification rejected, in order.
+    goals : list of dict
+        Every goal the selector chose, in order: ``step``, ``kind`` (:data:`GoalKind`) and
+        ``viewpoint_id`` (or ``None``). A ``next_room`` goal (a move to another room) whose step
+        has no ``next_room`` decision was not asked: it had one candidate room, or the policy
+        does not ask (``room_selection=False``).
     """
 
     called_stop: bool = False
@@ -74,6 +79,7 @@ class NavigationResult:
     completion_tokens: int = 0
     graph: SceneGraph = field(default_factory=SceneGraph)
     rejected_objects: list[int] = field(default_factory=list)
+    goals: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
