@@ -16,7 +16,10 @@ the object id, the type comes from ``objectType`` or the asset database, the lab
 share one key). It writes, per room type, the number of rooms and, per
 label, the number of rooms of each type that contain at least one such object. Labels found in
 fewer than ``--min-rooms`` rooms are dropped to keep the file small. The output is sorted and
-deterministic: rerunning on the same houses gives the same bytes.
+deterministic: rerunning on the same houses gives the same bytes. The file's ``split.houses``
+lists the key of every counted house (``strive.core.split.house_key``, the SHA-256 prefix of its
+JSON line), so ``strive eval`` recognises a counted house in any file and at any line, and
+evaluates every other house, whatever its file is called.
 
 ``--counted-split evaluation --out FILE`` counts the other part instead and records
 ``"counted": "evaluation"`` in the file's ``split``. That file is for development only:
@@ -59,6 +62,7 @@ def build(houses_dir: Path, *, min_rooms: int, counted: str = "statistics") -> d
     house file (``"evaluation"``: the other part, for development runs on the statistics
     split; the file then records ``split.counted``)."""
     from strive.core.labels import canonical_label
+    from strive.core.split import house_key
     from strive.sim.labels import label_for_type
     from strive.vlm.stats import STATS_SPLIT_FRACTION, house_split
 
@@ -71,6 +75,7 @@ def build(houses_dir: Path, *, min_rooms: int, counted: str = "statistics") -> d
     if not files:
         raise SystemExit(f"{houses_dir / 'houses'}: no *.jsonl.gz house files")
     used_files: list[str] = []
+    keys: set[str] = set()
     for path in files:
         used_files.append(path.name)
         with gzip.open(path, "rt", encoding="utf-8") as fh:
@@ -82,6 +87,7 @@ def build(houses_dir: Path, *, min_rooms: int, counted: str = "statistics") -> d
                 if house_split(path.name, index) != counted:
                     continue
                 house = json.loads(line)
+                keys.add(house_key(line))
                 n_houses += 1
                 room_type = {}
                 for room in house["rooms"]:
@@ -108,6 +114,7 @@ def build(houses_dir: Path, *, min_rooms: int, counted: str = "statistics") -> d
         "rule": "sha256('<file name>:<line index>')[:8] / 2**32 < fraction",
         "fraction": STATS_SPLIT_FRACTION,
         "files": used_files,
+        "houses": sorted(keys),
     }
     if counted != "statistics":  # the shipped file keeps its bytes
         split["counted"] = counted

@@ -262,12 +262,49 @@ def test_statistics_counted_on_the_evaluation_split_leave_only_the_other_part(
     f = procthor_dir / "houses" / "procthor-multiroom.jsonl.gz"
     src = HouseSource(paths=(str(f),))
     shipped = statistics_info()
-    dev = replace(shipped, counted_split="evaluation")
+    # the rule by file name and line (a statistics file that does not list its houses)
+    dev = replace(shipped, counted_split="evaluation", counted_houses=frozenset())
     got = eligible_houses(src, _tiny(difficulty="any", statistics=dev))
     assert got == [i for i in range(src.count()) if house_split(f.name, i) == "statistics"]
     assert settings_for(_tiny(statistics=dev), src)["stats_split"]["counted"] == "evaluation"
     # runs with the shipped file keep the form of their settings
     assert "counted" not in settings_for(_tiny(statistics=shipped), src)["stats_split"]
+
+
+def test_a_counted_house_is_known_in_any_file_and_other_houses_are_evaluated(
+    procthor_dir: Path, tmp_path: Path
+) -> None:
+    import gzip
+    from dataclasses import replace
+
+    from strive.core.split import house_split
+    from strive.eval.runner import settings_for
+    from strive.vlm.stats import statistics_info
+
+    f = procthor_dir / "houses" / "procthor-multiroom.jsonl.gz"
+    with gzip.open(f, "rt", encoding="utf-8") as fh:
+        lines = [line.rstrip("\n") for line in fh if line.strip()]
+    counted = [i for i in range(len(lines)) if house_split(f.name, i) == "statistics"]
+    others = [i for i in range(len(lines)) if house_split(f.name, i) == "evaluation"]
+    assert counted
+    assert others
+    # another copy under the same base name: the houses in another order, one counted house last
+    copy = tmp_path / f.name
+    with gzip.open(copy, "wt", encoding="utf-8") as fh:
+        fh.write("\n".join(lines[i] for i in [*others[::-1], counted[0]]) + "\n")
+    src = HouseSource(paths=(str(copy),))
+    stats = statistics_info()
+    assert len(stats.counted_houses) > len(counted)  # the other shared files' houses too
+    got = eligible_houses(src, _tiny(difficulty="any", statistics=stats))
+    assert got == list(range(len(others)))  # every uncounted house, not the counted copy
+    # by file name and line alone the run would drop other houses and keep the counted one
+    by_name = eligible_houses(
+        src, _tiny(difficulty="any", statistics=replace(stats, counted_houses=frozenset()))
+    )
+    assert by_name != got
+    assert settings_for(_tiny(statistics=stats), src)["stats_split"]["houses"] == len(
+        stats.counted_houses
+    )
 
 
 def test_success_distance_sets_the_shortest_path_of_spl() -> None:

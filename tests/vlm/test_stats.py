@@ -163,6 +163,42 @@ def test_a_development_file_counts_the_evaluation_split_and_says_so(
     assert all(shipped.excludes(n, i) == (house_split(n, i) == "statistics") for n, i in pairs)
 
 
+def test_the_shipped_file_lists_the_keys_of_the_houses_it_counted(procthor_dir: Path) -> None:
+    import csv
+    import gzip
+
+    from strive.core.split import house_key
+    from strive.vlm.stats import house_split
+
+    shipped = CooccurrenceStats.load()
+    keys: set[str] = set()
+    for f in sorted((procthor_dir / "houses").glob("*.jsonl.gz")):
+        with gzip.open(f, "rt", encoding="utf-8") as fh:
+            lines = [line for line in fh if line.strip()]
+        keys |= {
+            house_key(x) for i, x in enumerate(lines) if house_split(f.name, i) == "statistics"
+        }
+    assert shipped.counted_houses == keys
+    # the key is the line's sha256 prefix that the data's SOURCES.tsv lists
+    with (procthor_dir / "SOURCES.tsv").open(encoding="utf-8") as fh:
+        listed = {row["sha256_16"] for row in csv.DictReader(fh, delimiter="\t")}
+    assert keys <= listed
+
+
+@pytest.mark.parametrize("houses", [["xyz"], "ab", [12], ["0123456789ABCDEF"]])
+def test_bad_house_keys_are_a_format_error(tmp_path: Path, houses: object) -> None:
+    from strive.core import FileFormatError
+
+    data = json.loads(
+        resources.files("strive.vlm").joinpath("data", "cooccurrence.json").read_text()
+    )
+    data["split"]["houses"] = houses
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(FileFormatError, match=r"bad\.json: split\.houses"):
+        CooccurrenceStats.load(path)
+
+
 def test_a_bad_counted_split_is_a_format_error(tmp_path: Path) -> None:
     from strive.core import FileFormatError
 

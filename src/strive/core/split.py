@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-__all__ = ["STATS_SPLIT_FRACTION", "HouseSplit", "StatisticsInfo", "house_split"]
+__all__ = ["STATS_SPLIT_FRACTION", "HouseSplit", "StatisticsInfo", "house_key", "house_split"]
 
 HouseSplit = Literal["statistics", "evaluation"]
 
@@ -39,6 +39,19 @@ def house_split(file_name: str, index: int) -> HouseSplit:
     return "statistics" if frac < STATS_SPLIT_FRACTION else "evaluation"
 
 
+def house_key(line: str | bytes) -> str:
+    """The identity of a house: the first 16 hex digits of the SHA-256 of its JSON line
+    (surrounding whitespace and the line break removed; the ``sha256_16`` column of the
+    shared houses' ``SOURCES.tsv``). The same house has the same key in every file and at
+    every line.
+
+    >>> house_key('{"rooms": []}\\n') == house_key(b'{"rooms": []}')
+    True
+    """
+    raw = line.encode("utf-8") if isinstance(line, str) else bytes(line)
+    return hashlib.sha256(raw.strip()).hexdigest()[:16]
+
+
 @dataclass(frozen=True)
 class StatisticsInfo:
     """The statistics a run's reasoner uses, as recorded in its settings.
@@ -57,14 +70,27 @@ class StatisticsInfo:
         ``"evaluation"`` for a development file counted on the other part
         (``scripts/build_cooccurrence.py --counted-split evaluation``), with which only the
         statistics split can be evaluated.
+    counted_houses : frozenset of str
+        :func:`house_key` of every house that was counted (the file's ``split.houses``);
+        empty for a file that does not list them.
     """
 
     sha256: str
     split_files: tuple[str, ...] = ()
     fraction: float = STATS_SPLIT_FRACTION
     counted_split: HouseSplit = "statistics"
+    counted_houses: frozenset[str] = frozenset()
 
-    def excludes(self, file_name: str, index: int) -> bool:
-        """Whether house ``index`` of ``file_name`` was counted in the statistics."""
+    def excludes(self, file_name: str, index: int, key: str | None = None) -> bool:
+        """Whether house ``index`` of ``file_name`` was counted in the statistics.
+
+        With ``key`` (the house's :func:`house_key`) and a file that lists its houses, the
+        answer is whether that house was counted, whatever file or line it is read from: a
+        copy of a counted house elsewhere is excluded, and another house that happens to sit
+        in a file of the same name at a counted line is not. Otherwise the split of
+        ``(file name, index)`` decides (:func:`house_split`).
+        """
+        if key is not None and self.counted_houses:
+            return key in self.counted_houses
         name = Path(file_name).name
         return name in self.split_files and house_split(name, index) == self.counted_split

@@ -165,7 +165,14 @@ class HouseSource:
         """Rooms of every house, in index order (read from the JSON, no house is built)."""
         if not self.paths:
             return [self._procedural_rooms(i)[1] for i in range(self.procedural_houses)]
-        return list(_room_counts(tuple(self._files())))
+        return [rooms for rooms, _ in _house_index(tuple(self._files()))]
+
+    def house_keys(self) -> list[str | None]:
+        """:func:`~strive.core.split.house_key` of every house, in index order (``None`` for
+        procedural houses)."""
+        if not self.paths:
+            return [None] * self.procedural_houses
+        return [key for _, key in _house_index(tuple(self._files()))]
 
     def file_names(self) -> list[tuple[str | None, int]]:
         """``locate`` of every house, in index order."""
@@ -229,11 +236,14 @@ class HouseSource:
 
 
 @functools.lru_cache(maxsize=8)
-def _room_counts(files: tuple[str, ...]) -> tuple[int, ...]:
-    """Rooms of every house of ``files`` (read from the JSON; cached per file list)."""
+def _house_index(files: tuple[str, ...]) -> tuple[tuple[int, str], ...]:
+    """Rooms and :func:`~strive.core.split.house_key` of every house of ``files`` (read from
+    the JSON; cached per file list)."""
     import gzip
 
-    out: list[int] = []
+    from strive.core.split import house_key
+
+    out: list[tuple[int, str]] = []
     for f in files:
         opener = gzip.open if f.endswith(".gz") else open
         with opener(f, "rt", encoding="utf-8") as fh:
@@ -244,7 +254,7 @@ def _room_counts(files: tuple[str, ...]) -> tuple[int, ...]:
                     rooms = json.loads(line).get("rooms", [])
                 except (json.JSONDecodeError, AttributeError):
                     raise FileFormatError(f"{f}: line {n} is not a house JSON object") from None
-                out.append(len(rooms) if isinstance(rooms, list) else 0)
+                out.append((len(rooms) if isinstance(rooms, list) else 0, house_key(line)))
     return tuple(out)
 
 
@@ -359,13 +369,16 @@ def make_episode_specs(
 
 
 def eligible_houses(source: HouseSource, config: EvalConfig) -> list[int]:
-    """House indices the run may draw: not counted in the statistics (their split,
-    :meth:`StatisticsInfo.excludes`), and with ``difficulty="hard"`` at least 4 rooms."""
+    """House indices the run may draw: not counted in the statistics
+    (:meth:`StatisticsInfo.excludes`: by the house's key when the statistics file lists its
+    houses, else by the split of its file name and line), and with ``difficulty="hard"`` at
+    least 4 rooms."""
     stats = config.statistics
     rooms = source.room_counts() if config.difficulty == "hard" else None
+    keys = source.house_keys()
     out = []
     for i, (f, k) in enumerate(source.file_names()):
-        if f is not None and stats is not None and stats.excludes(f, k):
+        if f is not None and stats is not None and stats.excludes(f, k, keys[i]):
             continue
         if rooms is not None and rooms[i] < HARD_MIN_ROOMS:
             continue
@@ -573,11 +586,13 @@ def settings_for(config: EvalConfig, source: HouseSource) -> dict[str, Any]:
 
 
 def _split_settings(stats: StatisticsInfo) -> dict[str, Any]:
-    """``stats_split`` of the settings; ``counted`` only when it is not the statistics split
-    (so the settings of runs with the shipped file keep their form)."""
+    """``stats_split`` of the settings; ``counted`` only when it is not the statistics split,
+    ``houses`` (how many the file lists) only when it lists them."""
     out: dict[str, Any] = {"fraction": stats.fraction, "files": list(stats.split_files)}
     if stats.counted_split != "statistics":
         out["counted"] = stats.counted_split
+    if stats.counted_houses:
+        out["houses"] = len(stats.counted_houses)
     return out
 
 

@@ -57,6 +57,7 @@ __all__ = [
 ]
 
 STATS_FORMAT = "strive.cooccurrence"
+_HEX = frozenset("0123456789abcdef")
 
 
 def stats_sha256(path: str | os.PathLike[str] | None = None) -> str:
@@ -75,6 +76,7 @@ def statistics_info(path: str | os.PathLike[str] | None = None) -> StatisticsInf
         sha256=stats_sha256(path),
         split_files=stats.split_files,
         counted_split=stats.counted_split,
+        counted_houses=stats.counted_houses,
     )
 
 
@@ -125,6 +127,9 @@ class CooccurrenceStats:
     counted_split : {"statistics", "evaluation"}
         Which part of those files was counted (the file's ``split.counted``; absent means
         ``"statistics"``, the shipped file's).
+    counted_houses : frozenset of str
+        :func:`~strive.core.split.house_key` of every counted house (the file's
+        ``split.houses``; empty when the file does not list them).
     """
 
     room_types: Mapping[str, int]
@@ -132,6 +137,7 @@ class CooccurrenceStats:
     source: str = ""
     split_files: tuple[str, ...] = ()
     counted_split: HouseSplit = "statistics"
+    counted_houses: frozenset[str] = frozenset()
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None) -> CooccurrenceStats:
@@ -176,12 +182,20 @@ class CooccurrenceStats:
             raise FileFormatError(
                 f"{where}: split.counted must be 'statistics' or 'evaluation'; got {counted!r}"
             )
+        keys = split.get("houses", [])
+        if not isinstance(keys, list) or not all(
+            isinstance(k, str) and len(k) == 16 and all(c in _HEX for c in k) for k in keys
+        ):
+            raise FileFormatError(
+                f"{where}: split.houses must be a list of house keys (16 lower-case hex digits)"
+            )
         return cls(
             room_types=types,
             labels=labels,
             source=str(data.get("source", where)),
             split_files=files,
             counted_split=counted,
+            counted_houses=frozenset(keys),
         )
 
     def knows(self, label: str) -> bool:
