@@ -307,6 +307,30 @@ def test_a_counted_house_is_known_in_any_file_and_other_houses_are_evaluated(
     )
 
 
+def test_a_json_house_file_is_evaluated_and_its_counted_houses_are_known(
+    procthor_dir: Path, tmp_path: Path
+) -> None:
+    from strive.core.split import house_split
+    from strive.sim.procthor import house_texts
+    from strive.vlm.stats import statistics_info
+
+    f = procthor_dir / "houses" / "procthor-multiroom.jsonl.gz"
+    texts = list(house_texts(f))
+    counted = next(i for i in range(len(texts)) if house_split(f.name, i) == "statistics")
+    other = next(i for i in range(len(texts)) if house_split(f.name, i) == "evaluation")
+    (tmp_path / "asset-database.json").write_text(
+        (procthor_dir / "asset-database.json").read_text()
+    )
+    mine = tmp_path / "my-houses.json"
+    mine.write_text(json.dumps([json.loads(texts[other]), json.loads(texts[counted])], indent=2))
+    src = HouseSource(paths=(str(mine),))
+    assert src.count() == 2
+    assert src.room_counts() == [len(json.loads(texts[i])["rooms"]) for i in (other, counted)]
+    got = eligible_houses(src, _tiny(difficulty="any", statistics=statistics_info()))
+    assert got == [0]  # the pretty-printed copy of a counted house is still known
+    assert src.load(0).house_id == "my-houses.json#0"
+
+
 def test_success_distance_sets_the_shortest_path_of_spl() -> None:
     from strive.eval import run_episode
     from strive.sim.episodes import GoalOracle, generate_episodes

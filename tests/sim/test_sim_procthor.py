@@ -16,6 +16,7 @@ from strive.core.errors import FileFormatError, HouseFormatError
 from strive.sim.procthor import (
     count_procthor_houses,
     house_from_procthor,
+    house_texts,
     iter_procthor_houses,
     load_procthor_houses,
 )
@@ -181,6 +182,48 @@ def test_invalid_json_line_names_house(tmp_path: Path) -> None:
     assert load_procthor_houses(f, indices=[0])[0].house_id == "h.jsonl#0"
     with pytest.raises(HouseFormatError, match=r"house h\.jsonl#1: not valid JSON"):
         load_procthor_houses(f)
+
+
+def test_json_house_files_hold_one_house_or_a_list(procthor_dir: Path, tmp_path: Path) -> None:
+    from strive.core.split import house_key
+
+    src = procthor_dir / "houses" / "procthor-multiroom.jsonl.gz"
+    lines = list(house_texts(src))[:3]
+    (tmp_path / "asset-database.json").write_text(
+        (procthor_dir / "asset-database.json").read_text("utf-8"), encoding="utf-8"
+    )
+    one = tmp_path / "one.json"
+    one.write_text(json.dumps(json.loads(lines[1]), indent=2), encoding="utf-8")
+    many = tmp_path / "many.json.gz"
+    with gzip.open(many, "wt", encoding="utf-8") as fh:
+        json.dump([json.loads(x) for x in lines], fh, indent=1)
+    assert count_procthor_houses(one) == 1
+    assert count_procthor_houses(many) == 3
+    # a house has the same text, so the same key, in a JSON Lines line and a pretty .json file
+    assert list(house_texts(one)) == [lines[1]]
+    assert [house_key(t) for t in house_texts(many)] == [house_key(x) for x in lines]
+    ref = load_procthor_houses(src, indices=[1])[0]
+    got = load_procthor_houses(many, indices=[1])[0]
+    assert got.house_id == "many.json.gz#1"
+    assert load_procthor_houses(one)[0].house_id == "one.json#0"
+    assert [(r.id, r.room_type) for r in got.rooms] == [(r.id, r.room_type) for r in ref.rooms]
+    assert [(o.label, o.center, o.size) for o in got.objects] == [
+        (o.label, o.center, o.size) for o in ref.objects
+    ]
+    # a folder is searched for JSON Lines files only: its .json files are not houses
+    with pytest.raises(FileFormatError, match=r"no \.jsonl or \.jsonl\.gz house files"):
+        count_procthor_houses(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [("[1, 2]", r"bad\.json#0: a \.json house file holds a house object"), ("{", "not valid JSON")],
+)
+def test_bad_json_house_files_name_the_file(tmp_path: Path, text: str, match: str) -> None:
+    f = tmp_path / "bad.json"
+    f.write_text(text, encoding="utf-8")
+    with pytest.raises(HouseFormatError, match=match):
+        count_procthor_houses(f)
 
 
 def test_missing_file_and_asset_database(tmp_path: Path) -> None:

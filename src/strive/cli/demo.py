@@ -43,7 +43,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--houses",
         metavar="PATH",
-        help="ProcTHOR .jsonl(.gz) file or folder (default: a procedural house)",
+        help="ProcTHOR .jsonl(.gz) or .json(.gz) file, or a folder of .jsonl(.gz) files "
+        "(default: a procedural house)",
     )
     p.add_argument(
         "--house-index",

@@ -27,7 +27,8 @@ def add_parser(sub: Any) -> None:
         "--houses",
         nargs="+",
         metavar="PATH",
-        help="ProcTHOR .jsonl(.gz) files or folders (default: procedural houses); houses "
+        help="ProcTHOR .jsonl(.gz) or .json(.gz) files or folders of .jsonl(.gz) files "
+        "(default: procedural houses); houses "
         "that the offline reasoner's statistics counted are never evaluated",
     )
     p.add_argument(

@@ -182,7 +182,7 @@ def _house_location(house: House, episode: Episode) -> dict[str, Any]:
     from pathlib import Path
 
     src = Path(house.source).name if house.source else ""
-    house_file = src if src.endswith((".jsonl", ".jsonl.gz")) else None
+    house_file = src if src.endswith((".jsonl", ".jsonl.gz", ".json", ".json.gz")) else None
     index = episode.house_index
     if index is None and house_file is not None and "#" in house.house_id:
         tail = house.house_id.rsplit("#", 1)[1]

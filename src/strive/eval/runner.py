@@ -128,7 +128,8 @@ class HouseSource:
     Attributes
     ----------
     paths : tuple of str
-        ProcTHOR ``.jsonl(.gz)`` files or folders; every house in them is indexed in order.
+        ProcTHOR ``.jsonl(.gz)`` or ``.json(.gz)`` files, or folders of JSON Lines files
+        (:func:`strive.sim.procthor.procthor_files`); every house in them is indexed in order.
     procedural_houses : int
         Number of procedural houses when ``paths`` is empty.
     procedural_rooms : (int, int)
@@ -194,22 +195,10 @@ class HouseSource:
         return sum(count_procthor_houses(p) for p in self._files())
 
     def _files(self) -> list[str]:
-        files: list[str] = []
-        for p in self.paths:
-            path = Path(p)
-            if path.is_dir():
-                files.extend(
-                    str(f)
-                    for f in sorted(path.iterdir())
-                    if f.name.endswith((".jsonl", ".jsonl.gz"))
-                )
-            elif path.exists():
-                files.append(str(path))
-            else:
-                raise FileFormatError(f"{p}: no such file or folder")
-        if not files:
-            raise FileFormatError(f"{', '.join(self.paths)}: no .jsonl or .jsonl.gz house files")
-        return files
+        """The house files of ``paths`` (:func:`strive.sim.procthor.procthor_files` of each)."""
+        from strive.sim.procthor import procthor_files
+
+        return [str(f) for p in self.paths for f in procthor_files(p)]
 
     def load(self, index: int) -> Any:
         """House number ``index`` (a :class:`strive.sim.house.House`)."""
@@ -239,22 +228,17 @@ class HouseSource:
 def _house_index(files: tuple[str, ...]) -> tuple[tuple[int, str], ...]:
     """Rooms and :func:`~strive.core.split.house_key` of every house of ``files`` (read from
     the JSON; cached per file list)."""
-    import gzip
-
     from strive.core.split import house_key
+    from strive.sim.procthor import house_texts
 
     out: list[tuple[int, str]] = []
     for f in files:
-        opener = gzip.open if f.endswith(".gz") else open
-        with opener(f, "rt", encoding="utf-8") as fh:
-            for n, line in enumerate(fh, start=1):
-                if not line.strip():
-                    continue
-                try:
-                    rooms = json.loads(line).get("rooms", [])
-                except (json.JSONDecodeError, AttributeError):
-                    raise FileFormatError(f"{f}: line {n} is not a house JSON object") from None
-                out.append((len(rooms) if isinstance(rooms, list) else 0, house_key(line)))
+        for n, text in enumerate(house_texts(f)):
+            try:
+                rooms = json.loads(text).get("rooms", [])
+            except (json.JSONDecodeError, AttributeError):
+                raise FileFormatError(f"{f}: house {n} is not a house JSON object") from None
+            out.append((len(rooms) if isinstance(rooms, list) else 0, house_key(text)))
     return tuple(out)
 
 

@@ -13,7 +13,13 @@ skipped and counted in ``House.skipped_objects``; their children are kept (their
 in world coordinates).
 
 Houses are numbered by line; for a folder, files are read in sorted name order and the numbering
-runs on across them. ``house_id`` is ``"<file name>#<line index in the file>"``.
+runs on across them. ``house_id`` is ``"<file name>#<line index in the file>"``. A ``.json`` (or
+``.json.gz``) file given by name holds one house object or a JSON array of them, numbered in
+array order; folders are searched for JSON Lines files only (a folder also holds
+``asset-database.json`` and often other JSON). :func:`house_texts` yields each house's JSON
+text in one form for both: the line of a JSON Lines file, ``json.dumps`` of a ``.json`` file's
+house (the same text for ProcTHOR's own lines), so :func:`strive.core.split.house_key` names a
+house the same way in either.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ __all__ = [
     "AssetTable",
     "count_procthor_houses",
     "house_from_procthor",
+    "house_texts",
     "iter_procthor_houses",
     "load_asset_database",
     "load_procthor_houses",
@@ -49,15 +56,19 @@ AssetTable = Mapping[str, tuple[str, tuple[float, float, float]]]
 _ROOM_NUMBER = re.compile(r"-?\d+")
 
 
+#: House file endings: JSON Lines (also found in folders) and JSON (only when named).
+JSONL_SUFFIXES = (".jsonl", ".jsonl.gz")
+JSON_SUFFIXES = (".json", ".json.gz")
+
+
 def procthor_files(path: str | Path) -> list[Path]:
-    """The ``.jsonl`` / ``.jsonl.gz`` files at ``path`` (a file, or a folder searched recursively)."""
+    """The house files at ``path``: the file itself, or the ``.jsonl`` / ``.jsonl.gz`` files of
+    a folder searched recursively."""
     p = Path(path)
     if p.is_file():
         return [p]
     if p.is_dir():
-        files = sorted(
-            f for f in p.rglob("*") if f.is_file() and f.name.endswith((".jsonl", ".jsonl.gz"))
-        )
+        files = sorted(f for f in p.rglob("*") if f.is_file() and f.name.endswith(JSONL_SUFFIXES))
         if not files:
             raise FileFormatError(f"{p}: folder holds no .jsonl or .jsonl.gz house files")
         return files
@@ -108,12 +119,50 @@ def load_asset_database(path: str | Path) -> dict[str, tuple[str, tuple[float, f
     return out
 
 
+def house_texts(path: str | Path) -> Iterator[str]:
+    """The JSON text of every house of one house file, in order (module notes).
+
+    Raises
+    ------
+    HouseFormatError
+        A ``.json`` file that is not valid JSON, or not a house object or a list of them.
+    FileFormatError
+        The file cannot be read.
+    """
+    f = Path(path)
+    try:
+        with _open(f) as fh:
+            if not f.name.endswith(JSON_SUFFIXES):
+                for line in fh:
+                    text = line.strip()
+                    if text:
+                        yield text
+                return
+            try:
+                data = json.load(fh)
+            except json.JSONDecodeError as exc:
+                raise HouseFormatError(f"{f}: not valid JSON ({exc})") from exc
+    except OSError as exc:
+        raise FileFormatError(f"{f}: cannot read houses ({exc})") from exc
+    houses = data if isinstance(data, list) else [data]
+    for i, house in enumerate(houses):
+        if not isinstance(house, dict):
+            raise HouseFormatError(
+                f"house {f.name}#{i}: a .json house file holds a house object or a list of "
+                f"them; got {type(house).__name__}"
+            )
+        yield json.dumps(house)
+
+
 def count_procthor_houses(path: str | Path) -> int:
-    """Number of houses (non-empty lines) in the file or folder at ``path``."""
+    """Number of houses (non-empty lines, or the houses of a ``.json`` file) at ``path``."""
     n = 0
     for f in procthor_files(path):
-        with _open(f) as fh:
-            n += sum(1 for line in fh if line.strip())
+        if f.name.endswith(JSON_SUFFIXES):
+            n += sum(1 for _ in house_texts(f))
+        else:
+            with _open(f) as fh:
+                n += sum(1 for line in fh if line.strip())
     return n
 
 
@@ -128,7 +177,8 @@ def iter_procthor_houses(
     Parameters
     ----------
     path : path
-        A ``.jsonl`` or ``.jsonl.gz`` file, or a folder of them.
+        A ``.jsonl`` / ``.jsonl.gz`` file, a ``.json`` / ``.json.gz`` file of one house or a
+        list of them, or a folder of JSON Lines files.
     indices : sequence of int, optional
         House numbers to load (see the module notes on numbering).
     asset_database : path, optional
@@ -155,23 +205,19 @@ def iter_procthor_houses(
                 raise InputError(f"indices must be integers >= 0; got {i!r}")
             wanted.add(int(i))
     index = 0
+    last = max(wanted, default=-1) if wanted is not None else None
     for f in files:
-        with _open(f) as fh:
-            line_no = 0
-            for line in fh:
-                if not line.strip():
-                    continue
-                house_id = f"{f.name}#{line_no}"
-                if wanted is None or index in wanted:
-                    try:
-                        raw = json.loads(line)
-                    except json.JSONDecodeError as exc:
-                        raise HouseFormatError(f"house {house_id}: not valid JSON ({exc})") from exc
-                    yield house_from_procthor(raw, table, house_id=house_id, source=str(f))
-                line_no += 1
-                index += 1
-                if wanted is not None and index > max(wanted, default=-1):
-                    return
+        for line_no, text in enumerate(house_texts(f)):
+            house_id = f"{f.name}#{line_no}"
+            if wanted is None or index in wanted:
+                try:
+                    raw = json.loads(text)
+                except json.JSONDecodeError as exc:
+                    raise HouseFormatError(f"house {house_id}: not valid JSON ({exc})") from exc
+                yield house_from_procthor(raw, table, house_id=house_id, source=str(f))
+            index += 1
+            if last is not None and index > last:
+                return
 
 
 def load_procthor_houses(
