@@ -181,8 +181,10 @@ def _house_location(house: House, episode: Episode) -> dict[str, Any]:
     """``house_file`` (base name, ``None`` for procedural houses) and ``house_index``."""
     from pathlib import Path
 
+    from strive.sim.procthor import JSON_SUFFIXES, JSONL_SUFFIXES
+
     src = Path(house.source).name if house.source else ""
-    house_file = src if src.endswith((".jsonl", ".jsonl.gz", ".json", ".json.gz")) else None
+    house_file = src if src.endswith(JSONL_SUFFIXES + JSON_SUFFIXES) else None
     index = episode.house_index
     if index is None and house_file is not None and "#" in house.house_id:
         tail = house.house_id.rsplit("#", 1)[1]

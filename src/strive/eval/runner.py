@@ -359,10 +359,11 @@ def eligible_houses(source: HouseSource, config: EvalConfig) -> list[int]:
     least 4 rooms."""
     stats = config.statistics
     rooms = source.room_counts() if config.difficulty == "hard" else None
-    keys = source.house_keys()
+    keys = source.house_keys() if stats is not None and stats.counted_houses else None
     out = []
     for i, (f, k) in enumerate(source.file_names()):
-        if f is not None and stats is not None and stats.excludes(f, k, keys[i]):
+        key = keys[i] if keys is not None else None
+        if f is not None and stats is not None and stats.excludes(f, k, key):
             continue
         if rooms is not None and rooms[i] < HARD_MIN_ROOMS:
             continue

@@ -119,6 +119,25 @@ def load_asset_database(path: str | Path) -> dict[str, tuple[str, tuple[float, f
     return out
 
 
+def _json_houses(f: Path) -> list[dict[str, Any]]:
+    """The house objects of a ``.json`` / ``.json.gz`` file (one object or a list)."""
+    try:
+        with _open(f) as fh:
+            data = json.load(fh)
+    except OSError as exc:
+        raise FileFormatError(f"{f}: cannot read houses ({exc})") from exc
+    except json.JSONDecodeError as exc:
+        raise HouseFormatError(f"{f}: not valid JSON ({exc})") from exc
+    houses = data if isinstance(data, list) else [data]
+    for i, house in enumerate(houses):
+        if not isinstance(house, dict):
+            raise HouseFormatError(
+                f"house {f.name}#{i}: a .json house file holds a house object or a list of "
+                f"them; got {type(house).__name__}"
+            )
+    return houses
+
+
 def house_texts(path: str | Path) -> Iterator[str]:
     """The JSON text of every house of one house file, in order (module notes).
 
@@ -130,28 +149,18 @@ def house_texts(path: str | Path) -> Iterator[str]:
         The file cannot be read.
     """
     f = Path(path)
+    if f.name.endswith(JSON_SUFFIXES):
+        for house in _json_houses(f):
+            yield json.dumps(house)
+        return
     try:
         with _open(f) as fh:
-            if not f.name.endswith(JSON_SUFFIXES):
-                for line in fh:
-                    text = line.strip()
-                    if text:
-                        yield text
-                return
-            try:
-                data = json.load(fh)
-            except json.JSONDecodeError as exc:
-                raise HouseFormatError(f"{f}: not valid JSON ({exc})") from exc
+            for line in fh:
+                text = line.strip()
+                if text:
+                    yield text
     except OSError as exc:
         raise FileFormatError(f"{f}: cannot read houses ({exc})") from exc
-    houses = data if isinstance(data, list) else [data]
-    for i, house in enumerate(houses):
-        if not isinstance(house, dict):
-            raise HouseFormatError(
-                f"house {f.name}#{i}: a .json house file holds a house object or a list of "
-                f"them; got {type(house).__name__}"
-            )
-        yield json.dumps(house)
 
 
 def count_procthor_houses(path: str | Path) -> int:
@@ -159,7 +168,7 @@ def count_procthor_houses(path: str | Path) -> int:
     n = 0
     for f in procthor_files(path):
         if f.name.endswith(JSON_SUFFIXES):
-            n += sum(1 for _ in house_texts(f))
+            n += len(_json_houses(f))
         else:
             with _open(f) as fh:
                 n += sum(1 for line in fh if line.strip())
